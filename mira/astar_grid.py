@@ -1,0 +1,200 @@
+"""Grid A*: 8-connected, octile heuristic, no corner cutting; optimal grid paths.
+
+A diagonal move needs both orthogonal neighbours free (consistent with the supercover
+collision model). Ties: lower f, then higher g, then first pushed. The open list is an
+indexed binary heap with decrease-key, so memory stays O(H W) on large maps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+SQRT2 = math.sqrt(2.0)
+
+_DR = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
+_DC = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
+
+
+@njit(cache=True, nogil=True)
+def _better(f: np.ndarray, g: np.ndarray, order: np.ndarray, a: int, b: int) -> bool:
+    """Heap order: lower f, then higher g, then earlier push."""
+    if f[a] != f[b]:
+        return f[a] < f[b]
+    if g[a] != g[b]:
+        return g[a] > g[b]
+    return order[a] < order[b]
+
+
+@njit(cache=True, nogil=True)
+def _sift_up(heap, pos, f, g, order, k):
+    node = heap[k]
+    while k > 0:
+        parent = (k - 1) >> 1
+        pnode = heap[parent]
+        if _better(f, g, order, node, pnode):
+            heap[k] = pnode
+            pos[pnode] = k
+            k = parent
+        else:
+            break
+    heap[k] = node
+    pos[node] = k
+
+
+@njit(cache=True, nogil=True)
+def _sift_down(heap, pos, f, g, order, k, size):
+    node = heap[k]
+    while True:
+        child = 2 * k + 1
+        if child >= size:
+            break
+        if child + 1 < size and _better(f, g, order, heap[child + 1], heap[child]):
+            child += 1
+        cnode = heap[child]
+        if _better(f, g, order, cnode, node):
+            heap[k] = cnode
+            pos[cnode] = k
+            k = child
+        else:
+            break
+    heap[k] = node
+    pos[node] = k
+
+
+@njit(cache=True, nogil=True)
+def _octile(r: int, c: int, gr: int, gc: int) -> float:
+    dy = abs(r - gr)
+    dx = abs(c - gc)
+    lo = min(dx, dy)
+    return (dx + dy) + (1.4142135623730951 - 2.0) * lo
+
+
+@njit(cache=True, nogil=True)
+def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[np.ndarray, int]:
+    """Optimal 8-connected grid path from (sr, sc) to (gr, gc): (cells (k, 2), expansions).
+
+    Returns an empty (0, 2) array when the goal is unreachable or an endpoint is blocked.
+    """
+    h_, w_ = free.shape
+    n = h_ * w_
+    empty = np.empty((0, 2), dtype=np.int64)
+    if not (0 <= sr < h_ and 0 <= sc < w_ and 0 <= gr < h_ and 0 <= gc < w_):
+        return empty, 0
+    if not free[sr, sc] or not free[gr, gc]:
+        return empty, 0
+    # Only g and pos need initialising: f, order and parent are written before being read.
+    # pos: -1 = never opened, -2 = closed, >= 0 = index in the heap.
+    g = np.full(n, np.inf)
+    f = np.empty(n)
+    order = np.empty(n, dtype=np.int64)
+    parent = np.empty(n, dtype=np.int64)
+    pos = np.full(n, -1, dtype=np.int64)
+    heap = np.empty(n, dtype=np.int64)
+    size = 0
+    counter = 0
+    start = sr * w_ + sc
+    goal = gr * w_ + gc
+    g[start] = 0.0
+    parent[start] = -1
+    f[start] = _octile(sr, sc, gr, gc)
+    order[start] = counter
+    counter += 1
+    heap[0] = start
+    pos[start] = 0
+    size = 1
+    expansions = 0
+    found = False
+    while size > 0:
+        cur = heap[0]
+        size -= 1
+        if size > 0:
+            heap[0] = heap[size]
+            pos[heap[0]] = 0
+            _sift_down(heap, pos, f, g, order, 0, size)
+        pos[cur] = -2
+        expansions += 1
+        if cur == goal:
+            found = True
+            break
+        r = cur // w_
+        c = cur - r * w_
+        for k in range(8):
+            nr = r + _DR[k]
+            nc = c + _DC[k]
+            if nr < 0 or nr >= h_ or nc < 0 or nc >= w_ or not free[nr, nc]:
+                continue
+            if k >= 4:
+                if not free[nr, c] or not free[r, nc]:
+                    continue
+                step = 1.4142135623730951
+            else:
+                step = 1.0
+            nb = nr * w_ + nc
+            if pos[nb] == -2:
+                continue
+            cand = g[cur] + step
+            if cand < g[nb]:
+                g[nb] = cand
+                f[nb] = cand + _octile(nr, nc, gr, gc)
+                parent[nb] = cur
+                order[nb] = counter
+                counter += 1
+                if pos[nb] < 0:
+                    heap[size] = nb
+                    pos[nb] = size
+                    size += 1
+                _sift_up(heap, pos, f, g, order, pos[nb])
+    if not found:
+        return empty, expansions
+    length = 0
+    node = goal
+    while node != -1:
+        length += 1
+        node = parent[node]
+    out = np.empty((length, 2), dtype=np.int64)
+    node = goal
+    k = length - 1
+    while node != -1:
+        out[k, 0] = node // w_
+        out[k, 1] = node - (node // w_) * w_
+        node = parent[node]
+        k -= 1
+    return out, expansions
+
+
+@dataclass(frozen=True)
+class GridPath:
+    """An optimal grid path with its exact length (orthogonal + sqrt(2) diagonal moves)."""
+
+    cells: np.ndarray
+    length: float
+    expansions: int
+
+    @property
+    def found(self) -> bool:
+        """True when a path exists."""
+        return len(self.cells) > 0
+
+
+def grid_path_length(cells: np.ndarray) -> float:
+    """Length of an 8-connected cell path: n_orthogonal + sqrt(2) n_diagonal."""
+    if len(cells) < 2:
+        return 0.0
+    steps = np.abs(np.diff(cells, axis=0)).sum(axis=1)
+    n_diag = int((steps == 2).sum())
+    n_orth = int((steps == 1).sum())
+    return n_orth + SQRT2 * n_diag
+
+
+def astar(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> GridPath:
+    """Run grid A* between two cells."""
+    cells, expansions = astar_search(
+        np.ascontiguousarray(free, dtype=np.bool_), int(start[0]), int(start[1]),
+        int(goal[0]), int(goal[1]),
+    )
+    length = grid_path_length(cells) if len(cells) else math.inf
+    return GridPath(cells=cells, length=length, expansions=int(expansions))

@@ -1,0 +1,156 @@
+"""Run one planner on one mission, time it end to end, then validate and score it (untimed)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from mira.grid.occupancy import OccupancyGrid
+from mira.planners.base import Budget, MissionResult
+from mira.planners.registry import get_spec
+from mira.protocol import DEADLINE_S, PAR_FACTOR
+from mira.reference import ReferenceLeg, reference_legs
+from mira.validate import ValidationReport, validate_mission
+
+
+@dataclass
+class Evaluation:
+    """A planner's result on a mission with its independent validation and A* reference."""
+
+    algorithm: str
+    profile: str
+    seed: int
+    node_ceiling: int | None
+    deadline_s: float
+    poses: np.ndarray
+    result: MissionResult
+    wall_time_s: float
+    validation: ValidationReport
+    reference: list[ReferenceLeg]
+
+    @property
+    def within_ceiling(self) -> bool:
+        """True when the resident-node maximum respects the ceiling (or there is none)."""
+        return self.node_ceiling is None or (
+            self.result.counters.nodes_resident_max <= self.node_ceiling
+        )
+
+    @property
+    def validated(self) -> bool:
+        """Succeeded before the deadline, within the ceiling, and the validator found nothing."""
+        return (
+            self.result.success
+            and self.validation.valid
+            and self.wall_time_s <= self.deadline_s
+            and self.within_ceiling
+        )
+
+    @property
+    def par2_s(self) -> float:
+        """PAR-2 score: the wall time when validated, else PAR_FACTOR x deadline."""
+        return self.wall_time_s if self.validated else PAR_FACTOR * self.deadline_s
+
+    @property
+    def path_length(self) -> float:
+        """Total delivered length over the legs that returned a path."""
+        return float(sum(leg.length for leg in self.result.legs if leg.success))
+
+    @property
+    def reference_length(self) -> float:
+        """Sum of the reference (shortcut A*) leg lengths."""
+        return float(sum(ref.length for ref in self.reference))
+
+    @property
+    def ref_ratio(self) -> float:
+        """path_length / reference_length for a successful mission, NaN otherwise."""
+        ref = self.reference_length
+        if not self.result.success or not math.isfinite(ref) or ref <= 0:
+            return math.nan
+        return self.path_length / ref
+
+    def legs_waypoints(self) -> list[list[list[int]]]:
+        """Delivered legs as JSON-ready lists of [row, col] (failed legs are empty)."""
+        return [leg.waypoints.astype(int).tolist() for leg in self.result.legs]
+
+    def to_json(self) -> dict:
+        """The `mira plan --json` document."""
+        legs = []
+        for j, leg in enumerate(self.result.legs):
+            ref = self.reference[j] if j < len(self.reference) else None
+            legs.append(
+                {
+                    "leg": j + 1,
+                    "success": leg.success,
+                    "failure_reason": leg.failure_reason,
+                    "length": _num(leg.length) if leg.success else None,
+                    "reference_length": _num(ref.length) if ref else None,
+                    "reference_grid_length": _num(ref.grid_length) if ref else None,
+                    "collision_checks": leg.collision_checks,
+                    "search_expansions": leg.search_expansions,
+                    "time_s": leg.time_s,
+                }
+            )
+        return {
+            "algorithm": self.algorithm,
+            "profile": self.profile,
+            "seed": self.seed,
+            "node_ceiling": self.node_ceiling,
+            "status": self.result.status,
+            "failure_reason": self.result.failure_reason,
+            "success": self.result.success,
+            "validated": self.validated,
+            "poses": self.poses.astype(int).tolist(),
+            "legs": self.legs_waypoints(),
+            "legs_completed": self.result.legs_completed,
+            "path_length": self.path_length,
+            "reference_length": _num(self.reference_length),
+            "ref_ratio": _num(self.ref_ratio),
+            "wall_time_s": self.wall_time_s,
+            "par2_s": self.par2_s,
+            "times": vars(self.result.times).copy(),
+            **self.result.counters_dict(),
+            **{k: v for k, v in self.validation.to_dict().items() if k != "path_length"},
+            "validated_path_length": self.validation.path_length,
+            "leg_results": legs,
+        }
+
+
+def _num(x: float) -> float | None:
+    """JSON has no inf/NaN: map them to null."""
+    return float(x) if math.isfinite(x) else None
+
+
+def evaluate_mission(
+    grid: OccupancyGrid,
+    poses: np.ndarray,
+    algorithm: str,
+    rng: np.random.Generator,
+    *,
+    seed: int = 0,
+    node_ceiling: int | None = None,
+    deadline_s: float = DEADLINE_S,
+) -> Evaluation:
+    """Plan `poses` with `algorithm` under the deadline, then validate and reference (untimed)."""
+    spec = get_spec(algorithm)
+    planner = spec.factory()
+    poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
+    budget = Budget(node_ceiling=node_ceiling)
+    t0 = time.perf_counter()
+    result = planner.plan_mission(grid, poses, rng, budget, t0 + deadline_s)
+    wall = time.perf_counter() - t0
+    validation = validate_mission(grid, poses, [leg.waypoints for leg in result.legs])
+    return Evaluation(
+        algorithm=algorithm,
+        profile=spec.profile,
+        seed=seed,
+        node_ceiling=node_ceiling,
+        deadline_s=deadline_s,
+        poses=poses,
+        result=result,
+        wall_time_s=wall,
+        validation=validation,
+        reference=reference_legs(grid, poses),
+    )

@@ -1,0 +1,1 @@
+"""Planners: one module per family, a shared contract, a registry."""

@@ -1,0 +1,79 @@
+"""Grid A* as a registered planner: optimal grid legs, then the common shortcut."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from mira.astar_grid import astar
+from mira.geometry import polyline_length
+from mira.grid.occupancy import OccupancyGrid
+from mira.planners.base import (
+    REASON_NO_PATH,
+    Budget,
+    Counters,
+    LegResult,
+    MissionResult,
+    TimeBreakdown,
+    failed_leg,
+    mission_status,
+    past,
+)
+from mira.planners.shortcut import shortcut_path
+
+
+class AStarPlanner:
+    """Deterministic 8-connected grid A* (no corner cutting), leg by leg; nothing persists.
+
+    The deadline is checked between legs: one grid search on a 96x128 map takes about a
+    millisecond, far below any deadline granularity that matters.
+    """
+
+    name = "astar"
+    profile = "default"
+
+    def plan_mission(
+        self,
+        grid: OccupancyGrid,
+        poses: np.ndarray,
+        rng: np.random.Generator,
+        budget: Budget,
+        deadline: float,
+    ) -> MissionResult:
+        """Plan each leg with grid A* and shortcut it."""
+        poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
+        counters = Counters()
+        times = TimeBreakdown()
+        legs: list[LegResult] = []
+        timed_out = False
+        for j in range(len(poses) - 1):
+            if past(deadline):
+                timed_out = True
+                break
+            t0 = time.perf_counter()
+            res = astar(grid.free, tuple(poses[j]), tuple(poses[j + 1]))
+            t1 = time.perf_counter()
+            times.queries += t1 - t0
+            counters.search_expansions += res.expansions
+            if not res.found:
+                legs.append(failed_leg(REASON_NO_PATH, t1 - t0, grid_length=float("inf")))
+                continue
+            waypoints, checks = shortcut_path(grid, res.cells)
+            t2 = time.perf_counter()
+            times.post += t2 - t1
+            counters.collision_checks += checks
+            legs.append(
+                LegResult(
+                    success=True,
+                    waypoints=waypoints,
+                    length=polyline_length(waypoints),
+                    raw_length=res.length,
+                    collision_checks=checks,
+                    search_expansions=res.expansions,
+                    time_s=t2 - t0,
+                    diagnostics={"grid_length": res.length},
+                )
+            )
+        status, reason = mission_status(legs, len(poses) - 1, timed_out)
+        return MissionResult(status, reason, legs, counters, times)

@@ -1,0 +1,147 @@
+"""The planner contract: what every planner receives and returns.
+
+Planners never validate themselves, never write records and never know which experiment
+they are in (the OMPL split): they get a grid, ordered poses, an RNG, a budget and a
+deadline, and return a `MissionResult`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from mira.grid.occupancy import OccupancyGrid
+
+STATUS_OK = "ok"
+STATUS_FAILED = "failed"
+STATUS_TIMEOUT = "timeout"
+STATUS_ERROR = "error"
+STATUSES = (STATUS_OK, STATUS_FAILED, STATUS_TIMEOUT, STATUS_ERROR)
+
+REASON_NO_PATH = "no_path"
+REASON_DEADLINE = "deadline"
+REASON_CEILING = "ceiling_below_endpoints"
+REASON_LOCAL_MINIMUM = "local_minimum"
+REASON_ITERATION_LIMIT = "iteration_limit"
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Resource limits for one mission run: the resident-node ceiling (None = no ceiling)."""
+
+    node_ceiling: int | None = None
+
+
+@dataclass
+class Counters:
+    """Work counters summed over the mission (resident max is a maximum, edges are final)."""
+
+    nodes_initial: int = 0
+    nodes_added: int = 0
+    nodes_resident_max: int = 0
+    edges: int = 0
+    collision_checks: int = 0
+    search_expansions: int = 0
+    refine_rounds: int = 0
+
+
+@dataclass
+class TimeBreakdown:
+    """Seconds spent per phase (the parts of the planner's end-to-end time)."""
+
+    priors: float = 0.0
+    sampling: float = 0.0
+    connection: float = 0.0
+    queries: float = 0.0
+    refinement: float = 0.0
+    post: float = 0.0
+
+
+@dataclass
+class LegResult:
+    """One leg (q_{j-1} -> q_j): delivered waypoints after post-processing, or a failure."""
+
+    success: bool
+    waypoints: np.ndarray
+    length: float
+    raw_length: float = float("nan")
+    failure_reason: str | None = None
+    collision_checks: int = 0
+    search_expansions: int = 0
+    nodes_added: int = 0
+    time_s: float = 0.0
+    diagnostics: dict[str, float | int | str | bool] = field(default_factory=dict)
+
+
+@dataclass
+class MissionResult:
+    """What a planner returns for an ordered mission."""
+
+    status: str
+    failure_reason: str | None
+    legs: list[LegResult]
+    counters: Counters
+    times: TimeBreakdown
+    diagnostics: dict[str, float | int | str | bool] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        """True when every leg returned a path and the run finished in time."""
+        return self.status == STATUS_OK
+
+    @property
+    def legs_completed(self) -> int:
+        """Number of legs that returned a path."""
+        return sum(1 for leg in self.legs if leg.success)
+
+    def counters_dict(self) -> dict[str, int]:
+        """Counters as a plain dict."""
+        return asdict(self.counters)
+
+
+class Planner(Protocol):
+    """The interface every registered planner implements."""
+
+    name: str
+    profile: str
+
+    def plan_mission(
+        self,
+        grid: OccupancyGrid,
+        poses: np.ndarray,
+        rng: np.random.Generator,
+        budget: Budget,
+        deadline: float,
+    ) -> MissionResult:
+        """Plan every leg of `poses` in order; `deadline` is an absolute `time.perf_counter()`."""
+        ...
+
+
+def past(deadline: float) -> bool:
+    """True once the cooperative deadline has passed."""
+    return time.perf_counter() >= deadline
+
+
+def failed_leg(reason: str, time_s: float = 0.0, **diagnostics) -> LegResult:
+    """A leg that returned no path."""
+    return LegResult(
+        success=False,
+        waypoints=np.empty((0, 2), dtype=np.int64),
+        length=float("nan"),
+        failure_reason=reason,
+        time_s=time_s,
+        diagnostics=dict(diagnostics),
+    )
+
+
+def mission_status(legs: list[LegResult], n_legs: int, timed_out: bool) -> tuple[str, str | None]:
+    """Status and failure reason of a mission from its legs."""
+    if timed_out:
+        return STATUS_TIMEOUT, REASON_DEADLINE
+    if len(legs) == n_legs and all(leg.success for leg in legs):
+        return STATUS_OK, None
+    reasons = [leg.failure_reason for leg in legs if not leg.success and leg.failure_reason]
+    return STATUS_FAILED, (reasons[0] if reasons else REASON_NO_PATH)

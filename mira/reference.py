@@ -1,0 +1,40 @@
+"""The A* reference: per-leg optimal grid length and its shortcut length, outside any timer."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mira.astar_grid import astar
+from mira.geometry import polyline_length
+from mira.grid.occupancy import OccupancyGrid
+from mira.planners.shortcut import shortcut_path
+
+
+@dataclass(frozen=True)
+class ReferenceLeg:
+    """Reference for one leg: shortcut A* length and the optimal 8-connected grid length."""
+
+    length: float
+    grid_length: float
+
+    @property
+    def reachable(self) -> bool:
+        """True when the leg has a grid path."""
+        return math.isfinite(self.grid_length)
+
+
+def reference_legs(grid: OccupancyGrid, poses: np.ndarray) -> list[ReferenceLeg]:
+    """Reference lengths of every leg of a mission (inf where a leg is unreachable)."""
+    poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
+    out: list[ReferenceLeg] = []
+    for a, b in zip(poses[:-1], poses[1:], strict=True):
+        res = astar(grid.free, tuple(a), tuple(b))
+        if not res.found:
+            out.append(ReferenceLeg(math.inf, math.inf))
+            continue
+        cells, _ = shortcut_path(grid, res.cells)
+        out.append(ReferenceLeg(polyline_length(cells), res.length))
+    return out

@@ -1,0 +1,20 @@
+"""Compile (or load from numba's cache) every jitted kernel before anything is timed."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mira.astar_grid import astar_search
+from mira.geometry import greedy_shortcut, pairs_free, segments_free, supercover_cells
+
+
+def warm_up() -> None:
+    """Call each compiled kernel once on a tiny grid so later timings exclude JIT/cache load."""
+    free = np.ones((4, 4), dtype=np.bool_)
+    free.setflags(write=False)  # grids are read-only; numba types them apart from writable ones
+    seg = np.array([[0, 0, 3, 3]], dtype=np.int64)
+    segments_free(free, seg)
+    pairs_free(free, seg[:, :2].copy(), np.array([[0, 0]], dtype=np.int64))
+    supercover_cells(0, 0, 3, 2)
+    path, _ = astar_search(free, 0, 0, 3, 3)
+    greedy_shortcut(free, path)
