@@ -1,0 +1,1 @@
+"""MIRA-PRM: mission-conditioned priors, persistent adaptive roadmap, evidence-gated refinement."""
