@@ -173,7 +173,8 @@ def algorithms() -> None:
     from mira.planners.registry import REGISTRY
 
     for spec in REGISTRY.values():
-        typer.echo(f"{spec.name:22s} {spec.description}")
+        extra = f" [profiles: {', '.join(spec.profiles)}]" if len(spec.profiles) > 1 else ""
+        typer.echo(f"{spec.name:26s} {spec.description}{extra}")
 
 
 @app.command("plan")
@@ -183,6 +184,8 @@ def plan(
                                        show_default=False)],
     algorithm: Annotated[str, typer.Option("--algorithm", "-a",
                                            help="Planner (see `mira algorithms`).")] = "astar",
+    profile: Annotated[str | None, typer.Option(
+        help="Planner profile (default: the algorithm's first).")] = None,
     seed: Annotated[int, typer.Option(help="Planner seed.")] = 0,
     ceiling: Annotated[int | None, typer.Option(
         help="Resident-node ceiling (graph planners).")] = None,
@@ -203,7 +206,7 @@ def plan(
 
     _require_suffix(out, (".json",), "--out")
     _require_suffix(plot, (".png",), "--plot")
-    get_spec(algorithm)
+    get_spec(algorithm).factory(profile)
     if ceiling is not None and ceiling < 1:
         raise InputError(f"--ceiling {ceiling}: must be a positive number of nodes")
     if not deadline > 0:
@@ -214,7 +217,7 @@ def plan(
     rng = rng_for("plan", grid.digest(), format_poses(pose_arr), algorithm, seed)
     warm_up()
     ev = evaluate_mission(grid, pose_arr, algorithm, rng, seed=seed, node_ceiling=ceiling,
-                          deadline_s=deadline)
+                          deadline_s=deadline, profile=profile)
     doc = ev.to_json()
     if out is not None:
         write_paths_file(out, pose_arr, ev.legs_waypoints(), algorithm=algorithm, seed=seed)
@@ -224,7 +227,7 @@ def plan(
         title = (f"{grid.name}: {algorithm} ({'validated' if ev.validated else ev.result.status}"
                  f", length {ev.path_length:.1f})")
         plot_map(grid, plot, poses=pose_arr, legs=[leg.waypoints for leg in ev.result.legs],
-                 title=title)
+                 title=title, roadmap=ev.result.artifacts)
     if as_json:
         _print_json(doc)
     else:

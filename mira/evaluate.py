@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners.base import Budget, MissionResult
+from mira.planners.base import Budget, MapUpdate, MissionResult
 from mira.planners.registry import get_spec
 from mira.protocol import DEADLINE_S, PAR_FACTOR
 from mira.reference import ReferenceLeg, reference_legs
@@ -132,19 +133,29 @@ def evaluate_mission(
     seed: int = 0,
     node_ceiling: int | None = None,
     deadline_s: float = DEADLINE_S,
+    profile: str | None = None,
+    updates: Sequence[MapUpdate] = (),
 ) -> Evaluation:
-    """Plan `poses` with `algorithm` under the deadline, then validate and reference (untimed)."""
-    spec = get_spec(algorithm)
-    planner = spec.factory()
+    """Plan `poses` with `algorithm` under the deadline, then validate and reference (untimed).
+
+    With `updates` (closures between legs, for planners that accept them) each leg is
+    validated and referenced on the map as it was when that leg was planned.
+    """
+    planner = get_spec(algorithm).factory(profile)
     poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
     budget = Budget(node_ceiling=node_ceiling)
     t0 = time.perf_counter()
-    result = planner.plan_mission(grid, poses, rng, budget, t0 + deadline_s)
+    if updates:
+        result = planner.plan_mission(grid, poses, rng, budget, t0 + deadline_s,
+                                      updates=updates)
+    else:
+        result = planner.plan_mission(grid, poses, rng, budget, t0 + deadline_s)
     wall = time.perf_counter() - t0
-    validation = validate_mission(grid, poses, [leg.waypoints for leg in result.legs])
+    legs = [leg.waypoints for leg in result.legs]
+    validation, reference = _check_by_map_version(grid, poses, legs, updates)
     return Evaluation(
         algorithm=algorithm,
-        profile=spec.profile,
+        profile=planner.profile,
         seed=seed,
         node_ceiling=node_ceiling,
         deadline_s=deadline_s,
@@ -152,5 +163,49 @@ def evaluate_mission(
         result=result,
         wall_time_s=wall,
         validation=validation,
-        reference=reference_legs(grid, poses),
+        reference=reference,
+    )
+
+
+def map_versions(grid: OccupancyGrid, n_legs: int,
+                 updates: Sequence[MapUpdate]) -> list[tuple[int, int, OccupancyGrid]]:
+    """(first leg, end leg, grid) spans: the map each leg was planned on."""
+    cuts = sorted({min(max(u.before_leg, 0), n_legs) for u in updates} - {0})
+    spans, start, current = [], 0, grid
+    for cut in [*cuts, n_legs]:
+        if cut > start:
+            spans.append((start, cut, current))
+        for u in updates:
+            if u.before_leg == cut:
+                current = current.with_blocked(u.cells)
+        start = cut
+    return spans
+
+
+def _check_by_map_version(grid: OccupancyGrid, poses: np.ndarray, legs: list[np.ndarray],
+                          updates: Sequence[MapUpdate]
+                          ) -> tuple[ValidationReport, list[ReferenceLeg]]:
+    n_legs = len(poses) - 1
+    if not updates:
+        return validate_mission(grid, poses, legs), reference_legs(grid, poses)
+    reports, reference = [], []
+    for a, b, g in map_versions(grid, n_legs, updates):
+        reports.append(validate_mission(g, poses[a:b + 1], legs[a:b]))
+        reference.extend(reference_legs(g, poses[a:b + 1]))
+    return merge_reports(reports), reference
+
+
+def merge_reports(reports: list[ValidationReport]) -> ValidationReport:
+    """Combine the validation of consecutive leg groups into one mission report."""
+    clear = [r.min_clearance for r in reports if r.min_clearance is not None]
+    return ValidationReport(
+        valid=all(r.valid for r in reports),
+        collision_cells=sum(r.collision_cells for r in reports),
+        out_of_bounds_cells=sum(r.out_of_bounds_cells for r in reports),
+        invalid_segments=sum(r.invalid_segments for r in reports),
+        goal_mismatches=sum(r.goal_mismatches for r in reports),
+        min_clearance=min(clear) if clear else None,
+        path_length=sum(r.path_length for r in reports),
+        n_legs=sum(r.n_legs for r in reports),
+        n_segments=sum(r.n_segments for r in reports),
     )

@@ -74,6 +74,26 @@ def save_figure(fig, out: str | os.PathLike) -> None:
     plt.close(fig)
 
 
+def _draw_roadmap(ax, roadmap) -> None:
+    """Sampling density (the paper's Fig. 2 style), roadmap edges and nodes, refinement nodes."""
+    if roadmap.density is not None:
+        dens = np.ma.masked_where(roadmap.density <= 0, roadmap.density)
+        im = ax.imshow(dens, cmap="magma_r", alpha=0.55, interpolation="nearest", zorder=1)
+        plt.colorbar(im, ax=ax, fraction=0.03, pad=0.02, label="sampling PMF p(x)")
+    if len(roadmap.edges):
+        segs = roadmap.edges[:, :, ::-1].astype(float)
+        from matplotlib.collections import LineCollection
+
+        ax.add_collection(LineCollection(segs, colors="#8d99ae", linewidths=0.5, zorder=2,
+                                         label="roadmap edges"))
+    if len(roadmap.cells):
+        ax.scatter(roadmap.cells[:, 1], roadmap.cells[:, 0], s=8, color="#264653", zorder=3,
+                   label=f"nodes ({len(roadmap.cells)})")
+    if len(roadmap.refined):
+        ax.scatter(roadmap.refined[:, 1], roadmap.refined[:, 0], s=18, marker="^",
+                   color="#e76f51", zorder=3, label=f"refinement nodes ({len(roadmap.refined)})")
+
+
 def plot_map(
     grid: OccupancyGrid,
     out: str | os.PathLike,
@@ -81,9 +101,12 @@ def plot_map(
     legs: Sequence[np.ndarray] = (),
     closures: dict[str, np.ndarray] | None = None,
     title: str | None = None,
+    roadmap=None,
 ) -> None:
-    """Draw obstacles, optional closure cells, poses in visit order and delivered legs."""
+    """Draw obstacles, closure cells, a roadmap with its density, poses and delivered legs."""
     fig, ax = _figure(grid)
+    if roadmap is not None:
+        _draw_roadmap(ax, roadmap)
     if closures:
         _draw_closures(ax, closures)
     _draw_legs(ax, legs)

@@ -6,6 +6,7 @@ import numpy as np
 
 from mira.astar_grid import astar_search
 from mira.geometry import greedy_shortcut, pairs_free, segments_free, supercover_cells
+from mira.planners.roadmap import graph_astar
 
 
 def warm_up() -> None:
@@ -18,3 +19,6 @@ def warm_up() -> None:
     supercover_cells(0, 0, 3, 2)
     path, _ = astar_search(free, 0, 0, 3, 3)
     greedy_shortcut(free, path)
+    coords = np.array([[0.0, 0.0], [1.0, 1.0]])
+    graph_astar(np.array([0, 1, 2], dtype=np.int64), np.array([1, 0], dtype=np.int64),
+                np.array([1.0, 1.0]), coords, 0, 1)

@@ -88,7 +88,7 @@ def test_string_values_are_coerced() -> None:
         (lambda: generate_map("rooms", 0, door_min=7), "'door_max' .* must be >= door_min"),
         (lambda: generate_map("maze", 0, 20, 20), "map size 20x20 is too small for family 'maze'"),
         (lambda: generate_map("rooms", 0, 30, 30), "too small for family 'rooms'"),
-        (lambda: generate_map("bottleneck", 0, 60, 128), "too small for family 'bottleneck'"),
+        (lambda: generate_map("bottleneck", 0, 30, 128), "too small for family 'bottleneck'"),
         (lambda: generate_map("gate-closure", 0, 96, 100), "too small for family 'gate-closure'"),
         (lambda: generate_map("maze", -1), "seed must be a non-negative integer"),
         (lambda: generate_map("maze", 0, 0, 128), "map size must be positive"),

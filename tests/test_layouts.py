@@ -75,7 +75,7 @@ def test_layouts_are_seed_independent(family: str) -> None:
 
 @pytest.mark.parametrize(
     ("family", "lo", "hi"),
-    [("regular", 0.70, 0.75), ("cross-zone", 0.70, 0.78), ("bottleneck", 0.70, 0.76),
+    [("regular", 0.70, 0.75), ("cross-zone", 0.70, 0.78), ("bottleneck", 0.82, 0.88),
      ("gate-closure", 0.70, 0.78)],
 )
 def test_layout_free_fraction(family: str, lo: float, hi: float) -> None:
@@ -113,10 +113,10 @@ def test_cross_zone_crossings() -> None:
 
 def test_bottleneck_single_gap_and_wide_aisles() -> None:
     free = generate_map("bottleneck", 0).grid.free
-    assert _wall_openings(free) == [(46, 4)]
+    assert _wall_openings(free) == [(43, 10)]
     boxes = _blocks(free, (63, 65))
     walls = [b for b in ndimage.find_objects(ndimage.label(~free)[0]) if b not in boxes]
-    assert len(boxes) == 16 and _min_gap(boxes, boxes + walls) >= 6
+    assert len(boxes) == 8 and _min_gap(boxes, boxes + walls) >= 6
     assert _margin(boxes, free.shape) >= 6
 
 

@@ -65,7 +65,7 @@ _FAMILY_LIST = [
            lay.RegularParams, lay.build_regular),
     Family("cross-zone", "Two container zones split by a wall with 3 crossings of width 5.",
            lay.CrossZoneParams, lay.build_cross_zone),
-    Family("bottleneck", "Two container halves split by a 2-thick wall with one 4-cell gap.",
+    Family("bottleneck", "Two container halves split by a 2-thick wall with one 10-cell gap.",
            lay.BottleneckParams, lay.build_bottleneck),
     Family("gate-closure", "Two zones joined by gate-upper, pcs-aisle, gate-lower (closable).",
            lay.GateClosureParams, lay.build_gate_closure),

@@ -214,10 +214,13 @@ class BottleneckParams(BlockPattern):
 
     wall_thickness: int = 2
     """Thickness of the vertical wall at the middle column."""
-    gap_width: int = 4
-    """Height of the single gap through the wall, centred vertically (the calibration knob)."""
-    block_rows: int = 4
-    """Container rows per half."""
+    gap_width: int = 10
+    """Height of the single gap through the wall, centred vertically (the calibration knob).
+
+    Calibrated from the spec's 4 (with 4 container rows): see the bottleneck note in README.
+    """
+    block_rows: int = 2
+    """Container rows per half (calibrated from 4)."""
     block_cols: int = 2
     """Containers per row per half."""
     block_h: int = 10

@@ -35,6 +35,15 @@ class Budget:
     node_ceiling: int | None = None
 
 
+@dataclass(frozen=True)
+class MapUpdate:
+    """Cells that become obstacles before leg `before_leg` (0-based) is planned (a closure)."""
+
+    before_leg: int
+    cells: np.ndarray
+    name: str = "closure"
+
+
 @dataclass
 class Counters:
     """Work counters summed over the mission (resident max is a maximum, edges are final)."""
@@ -86,6 +95,10 @@ class MissionResult:
     counters: Counters
     times: TimeBreakdown
     diagnostics: dict[str, float | int | str | bool] = field(default_factory=dict)
+    events: list[dict] = field(default_factory=list)
+    """Map-update events handled during the run (Exp.5), one flat dict each."""
+    artifacts: object | None = field(default=None, repr=False)
+    """Planner internals for figures (e.g. the final roadmap); never written to records."""
 
     @property
     def success(self) -> bool:

@@ -1,0 +1,165 @@
+"""Per-query diagnosis of a leg (spec 7.3) and the marginal-gain cooldown test (spec 7.5).
+
+Everything here is a pure function over arrays: the roadmap and the query loop live elsewhere
+and pass in node positions, guide samples and the query result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+_CHUNK = 1 << 20  # max points x segments evaluated at once in point_polyline_distance
+
+
+@dataclass(frozen=True)
+class DiagnoseConfig:
+    """Constants of the diagnosis (spec 7.3 / 7.5 / section 10 defaults)."""
+
+    rho_s: float = 1.0  # a sample is unsupported when delta_u > rho_s
+    zeta: float = 1.0  # severe iff support_excess >= zeta
+    support_cap: float = 3.0  # S = mean(min(delta_u, support_cap))
+    dt_cap: float = 0.30  # detour normaliser in the score; value of Dt on failure
+    dev_cap: float = 2.0  # deviation normaliser in the score; value of Dev on failure
+    sl_cap: float = 0.5  # search-load normaliser in the score
+    score_weights: tuple = (0.20, 0.25, 0.25, 0.20, 0.10)  # S, Uf, Dt, Dev, SL
+    eta_L: float = 0.01  # length-gain threshold of the cooldown
+    eta_S: float = 0.02  # score-gain threshold of the cooldown
+    support_norm: float = 2.0  # S normaliser in the score: min(S / support_norm, 1)
+
+
+@dataclass(frozen=True, eq=False)
+class Diagnosis:
+    """The five diagnosis components of one query, its score, and the per-sample evidence."""
+
+    support: float
+    unsupported_fraction: float
+    support_excess: float
+    severe: bool
+    detour: float
+    deviation: float
+    search_load: float
+    score: float
+    delta: np.ndarray  # (K,) dn(u)/h per guide sample
+    path_dist: np.ndarray  # (K,) distance of each sample to the raw path polyline; inf on failure
+    success: bool
+    raw_length: float
+
+
+def point_polyline_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """Exact Euclidean distance from each point to a polyline (inf for an empty polyline).
+
+    Vectorised over points x segments (chunked over points to bound memory); a one-vertex
+    polyline is a single point.
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    poly = np.asarray(polyline, dtype=np.float64).reshape(-1, 2)
+    if len(poly) == 0:
+        return np.full(len(pts), np.inf)
+    if len(poly) == 1:
+        return np.hypot(*(pts - poly[0]).T)
+    a, d = poly[:-1], np.diff(poly, axis=0)
+    len2 = np.einsum("ij,ij->i", d, d)
+    safe = np.where(len2 > 0.0, len2, 1.0)
+    out = np.empty(len(pts))
+    step = max(1, _CHUNK // len(a))
+    for lo in range(0, len(pts), step):
+        rel = pts[lo:lo + step, None, :] - a[None, :, :]  # (p, m, 2)
+        t = np.clip(np.einsum("pmj,mj->pm", rel, d) / safe, 0.0, 1.0)
+        t = np.where(len2 > 0.0, t, 0.0)
+        diff = rel - t[..., None] * d[None, :, :]
+        out[lo:lo + step] = np.sqrt(np.einsum("pmj,pmj->pm", diff, diff).min(axis=1))
+    return out
+
+
+def nearest_node_distance(samples: np.ndarray, nodes: np.ndarray,
+                          tree: cKDTree | None = None) -> np.ndarray:
+    """Euclidean distance from each sample to its nearest roadmap node (inf without nodes)."""
+    pts = np.asarray(samples, dtype=np.float64).reshape(-1, 2)
+    if len(pts) == 0:
+        return np.zeros(0)
+    if tree is None:
+        nodes = np.asarray(nodes, dtype=np.float64).reshape(-1, 2)
+        if len(nodes) == 0:
+            return np.full(len(pts), np.inf)
+        tree = cKDTree(nodes)
+    dist, _ = tree.query(pts, k=1)
+    return np.asarray(dist, dtype=np.float64)
+
+
+def _support_terms(delta: np.ndarray, cfg: DiagnoseConfig) -> tuple[float, float, float]:
+    """(S, Uf, Es) from the normalised sample distances; all 0 when there are no samples."""
+    if len(delta) == 0:
+        return 0.0, 0.0, 0.0
+    support = float(np.minimum(delta, cfg.support_cap).mean())
+    uf = float((delta > cfg.rho_s).mean())
+    q90 = float(np.quantile(delta, 0.9)) if np.all(np.isfinite(delta)) else np.inf
+    return support, uf, max(0.0, q90 - 1.0)
+
+
+def _detour(success: bool, raw_length: float, guide_length: float,
+            cfg: DiagnoseConfig) -> float:
+    """Dt = max(0, L_raw / L_guide - 1) on success (0 for a zero guide length); dt_cap if failed."""
+    if not success:
+        return cfg.dt_cap
+    if guide_length <= 0.0:
+        return 0.0
+    return max(0.0, float(raw_length) / float(guide_length) - 1.0)
+
+
+def diagnosis_score(support: float, uf: float, detour: float, deviation: float,
+                    search_load: float, cfg: DiagnoseConfig = DiagnoseConfig()) -> float:
+    """The weighted score in [0, 1] of spec 7.3 (every term clipped to [0, 1])."""
+    terms = (
+        min(support / cfg.support_norm, 1.0),
+        min(uf, 1.0),
+        min(detour / cfg.dt_cap, 1.0),
+        min(deviation / cfg.dev_cap, 1.0),
+        min(search_load / cfg.sl_cap, 1.0),
+    )
+    return float(sum(w * t for w, t in zip(cfg.score_weights, terms, strict=True)))
+
+
+def diagnose(samples: np.ndarray, nodes: np.ndarray, h: float, *, success: bool,
+             raw_path: np.ndarray | None, raw_length: float, guide_length: float,
+             expansions: int, n_nodes: int, cfg: DiagnoseConfig = DiagnoseConfig(),
+             tree: cKDTree | None = None) -> Diagnosis:
+    """Diagnose one roadmap query against its guide samples (spec 7.3).
+
+    With K = 0 samples, S, Uf, Es and (on success) Dev are defined as 0 and `delta` /
+    `path_dist` are empty. On failure Dt = dt_cap and Dev = dev_cap (score terms 1) and
+    `path_dist` is inf for every sample. `tree` is an optional cKDTree on `nodes` to reuse.
+    """
+    if success and raw_path is None:
+        raise ValueError("a successful query needs its raw_path")
+    samples = np.asarray(samples, dtype=np.float64).reshape(-1, 2)
+    delta = nearest_node_distance(samples, nodes, tree) / float(h)
+    support, uf, es = _support_terms(delta, cfg)
+    if success:
+        path_dist = point_polyline_distance(samples, raw_path)
+        deviation = float(path_dist.mean() / h) if len(samples) else 0.0
+    else:
+        path_dist = np.full(len(samples), np.inf)
+        deviation = cfg.dev_cap
+    success = bool(success)
+    detour = _detour(success, raw_length, guide_length, cfg)
+    search_load = float(expansions) / float(max(int(n_nodes), 1))
+    score = diagnosis_score(support, uf, detour, deviation, search_load, cfg)
+    return Diagnosis(
+        support=support, unsupported_fraction=uf, support_excess=es,
+        severe=bool(es >= cfg.zeta),
+        detour=detour, deviation=deviation, search_load=search_load, score=score,
+        delta=delta, path_dist=path_dist, success=success,
+        raw_length=float(raw_length),
+    )
+
+
+def gains_below(prev: Diagnosis, cur: Diagnosis, cfg: DiagnoseConfig = DiagnoseConfig()) -> bool:
+    """Spec 7.5: True iff both queries succeeded and gL < eta_L and gS < eta_S."""
+    if not (prev.success and cur.success):
+        return False
+    g_len = (prev.raw_length - cur.raw_length) / prev.raw_length if prev.raw_length > 0 else 0.0
+    g_score = prev.score - cur.score
+    return bool(g_len < cfg.eta_L and g_score < cfg.eta_S)

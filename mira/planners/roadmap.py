@@ -1,0 +1,378 @@
+"""A persistent, growable roadmap on grid cells: kNN connection, tested-pair memory, graph A*.
+
+Shared by PRM, PRM*, PRM-Rebuild and the MIRA-PRM family. Nodes are cells (cell centres);
+an edge joins two nodes whose segment is free under the common collision model, weighted by
+its Euclidean length. Every pair is collision-checked at most once per map version (the
+tested-pair set), and every check is counted. Nodes can be retired (map repair): they stop
+being resident and their edges go, but indices stay stable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from mira.astar_grid import _sift_down, _sift_up
+from mira.geometry import pairs_free
+from mira.grid.occupancy import OccupancyGrid
+
+_KEY = np.int64(1) << 32
+
+
+@njit(cache=True, nogil=True)
+def graph_astar(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
+                coords: np.ndarray, s: int, t: int) -> tuple[np.ndarray, float, int]:
+    """A* on a CSR graph with the Euclidean heuristic: (node path, length, expansions).
+
+    Ties: lower f, then higher g, then first pushed. Empty path when t is unreachable.
+    """
+    n = indptr.shape[0] - 1
+    g = np.full(n, np.inf)
+    f = np.empty(n)
+    order = np.empty(n, dtype=np.int64)
+    parent = np.empty(n, dtype=np.int64)
+    pos = np.full(n, -1, dtype=np.int64)
+    heap = np.empty(n, dtype=np.int64)
+    tr = coords[t, 0]
+    tc = coords[t, 1]
+    g[s] = 0.0
+    parent[s] = -1
+    f[s] = np.sqrt((coords[s, 0] - tr) ** 2 + (coords[s, 1] - tc) ** 2)
+    order[s] = 0
+    counter = 1
+    heap[0] = s
+    pos[s] = 0
+    size = 1
+    expansions = 0
+    found = False
+    while size > 0:
+        cur = heap[0]
+        size -= 1
+        if size > 0:
+            heap[0] = heap[size]
+            pos[heap[0]] = 0
+            _sift_down(heap, pos, f, g, order, 0, size)
+        pos[cur] = -2
+        expansions += 1
+        if cur == t:
+            found = True
+            break
+        for e in range(indptr[cur], indptr[cur + 1]):
+            nb = indices[e]
+            if pos[nb] == -2:
+                continue
+            cand = g[cur] + weights[e]
+            if cand < g[nb]:
+                g[nb] = cand
+                f[nb] = cand + np.sqrt((coords[nb, 0] - tr) ** 2 + (coords[nb, 1] - tc) ** 2)
+                parent[nb] = cur
+                order[nb] = counter
+                counter += 1
+                if pos[nb] < 0:
+                    heap[size] = nb
+                    pos[nb] = size
+                    size += 1
+                _sift_up(heap, pos, f, g, order, pos[nb])
+    if not found:
+        return np.empty(0, dtype=np.int64), np.inf, expansions
+    length = 0
+    node = t
+    while node != -1:
+        length += 1
+        node = parent[node]
+    out = np.empty(length, dtype=np.int64)
+    node = t
+    k = length - 1
+    while node != -1:
+        out[k] = node
+        node = parent[node]
+        k -= 1
+    return out, g[t], expansions
+
+
+@dataclass(frozen=True)
+class Query:
+    """A roadmap query result: node indices of the path, its cells, length and expansions."""
+
+    nodes: np.ndarray
+    cells: np.ndarray
+    length: float
+    expansions: int
+
+    @property
+    def success(self) -> bool:
+        """True when a path was found."""
+        return len(self.nodes) > 0
+
+
+@dataclass(frozen=True)
+class RoadmapView:
+    """A snapshot of a roadmap for figures: resident cells, edges, refinement nodes, density."""
+
+    cells: np.ndarray
+    edges: np.ndarray
+    refined: np.ndarray
+    density: np.ndarray | None
+
+    @staticmethod
+    def of(rm: Roadmap, refined: list[int], density: np.ndarray | None) -> RoadmapView:
+        """Snapshot `rm`; `refined` are node indices added by feedback or repair."""
+        alive = rm.alive
+        is_refined = np.zeros(rm.n, dtype=bool)
+        is_refined[np.asarray(refined, dtype=np.int64)] = True
+        return RoadmapView(rm.cells[alive].copy(), rm.cells[rm.edge_array()].copy(),
+                           rm.cells[alive & is_refined].copy(), density)
+
+
+class Roadmap:
+    """An undirected roadmap over grid cells with counted, memoised collision checks."""
+
+    def __init__(self, grid: OccupancyGrid, capacity: int = 512) -> None:
+        self.grid = grid
+        self._cells = np.empty((max(capacity, 16), 2), dtype=np.int64)
+        self._alive = np.zeros(max(capacity, 16), dtype=bool)
+        self.n = 0
+        self._index: dict[tuple[int, int], int] = {}
+        self._ea: list[int] = []
+        self._eb: list[int] = []
+        self._edge_alive: list[bool] = []
+        self._tested = np.empty(0, dtype=np.int64)
+        self.collision_checks = 0
+        self.resident_max = 0
+        self._csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._tree: cKDTree | None = None
+
+    # ------------------------------------------------------------------ nodes
+    @property
+    def cells(self) -> np.ndarray:
+        """(n, 2) cells of every node ever added (retired ones included; see `alive`)."""
+        return self._cells[: self.n]
+
+    @property
+    def alive(self) -> np.ndarray:
+        """(n,) mask of resident nodes."""
+        return self._alive[: self.n]
+
+    @property
+    def resident(self) -> int:
+        """Number of resident nodes now."""
+        return int(self.alive.sum())
+
+    def index_of(self, cell: tuple[int, int]) -> int | None:
+        """Node index of a resident node at `cell`, else None."""
+        i = self._index.get((int(cell[0]), int(cell[1])))
+        return i if i is not None and self._alive[i] else None
+
+    def add_nodes(self, cells: np.ndarray) -> np.ndarray:
+        """Add cells as nodes (a cell already resident returns its existing index)."""
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        out = np.empty(len(cells), dtype=np.int64)
+        for k, (r, c) in enumerate(cells.tolist()):
+            existing = self.index_of((r, c))
+            if existing is not None:
+                out[k] = existing
+                continue
+            if self.n == len(self._cells):
+                self._grow()
+            self._cells[self.n] = (r, c)
+            self._alive[self.n] = True
+            self._index[(r, c)] = self.n
+            out[k] = self.n
+            self.n += 1
+        self.resident_max = max(self.resident_max, self.resident)
+        self._tree = None
+        self._csr = None
+        return out
+
+    def _grow(self) -> None:
+        cap = 2 * len(self._cells)
+        cells = np.empty((cap, 2), dtype=np.int64)
+        cells[: self.n] = self._cells[: self.n]
+        alive = np.zeros(cap, dtype=bool)
+        alive[: self.n] = self._alive[: self.n]
+        self._cells, self._alive = cells, alive
+
+    def retire_nodes(self, idx: np.ndarray) -> int:
+        """Remove nodes from residency (and their edges); returns how many were resident."""
+        idx = np.asarray(idx, dtype=np.int64).reshape(-1)
+        idx = idx[self._alive[idx]]
+        if len(idx) == 0:
+            return 0
+        self._alive[idx] = False
+        for i in idx.tolist():
+            self._index.pop(tuple(self._cells[i].tolist()), None)
+        gone = set(idx.tolist())
+        for e, (a, b) in enumerate(zip(self._ea, self._eb, strict=True)):
+            if self._edge_alive[e] and (a in gone or b in gone):
+                self._edge_alive[e] = False
+        self._tree = None
+        self._csr = None
+        return len(idx)
+
+    # ------------------------------------------------------------------ edges
+    @property
+    def n_edges(self) -> int:
+        """Number of live edges."""
+        return int(sum(self._edge_alive))
+
+    def edge_array(self) -> np.ndarray:
+        """(E, 2) node pairs of the live edges."""
+        if not self._ea:
+            return np.empty((0, 2), dtype=np.int64)
+        ea = np.asarray(self._ea, dtype=np.int64)
+        eb = np.asarray(self._eb, dtype=np.int64)
+        keep = np.asarray(self._edge_alive, dtype=bool)
+        return np.column_stack([ea[keep], eb[keep]])
+
+    def try_pairs(self, pairs: np.ndarray) -> int:
+        """Collision-check the untested pairs among `pairs` once each; free ones become edges.
+
+        Returns the number of new edges.
+        """
+        pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+        if len(pairs) == 0:
+            return 0
+        lo = np.minimum(pairs[:, 0], pairs[:, 1])
+        hi = np.maximum(pairs[:, 0], pairs[:, 1])
+        keep = lo != hi
+        keys = np.unique(lo[keep] * _KEY + hi[keep])
+        if len(keys) == 0:
+            return 0
+        fresh = keys[~np.isin(keys, self._tested, assume_unique=True)]
+        if len(fresh) == 0:
+            return 0
+        self._tested = np.union1d(self._tested, fresh)
+        cand = np.column_stack([fresh // _KEY, fresh % _KEY])
+        ok = pairs_free(self.grid.free, self._cells, cand)
+        self.collision_checks += len(cand)
+        new = cand[ok]
+        if len(new):
+            self._ea.extend(new[:, 0].tolist())
+            self._eb.extend(new[:, 1].tolist())
+            self._edge_alive.extend([True] * len(new))
+            self._csr = None
+        return int(len(new))
+
+    def forget_tests(self) -> None:
+        """Forget which pairs were tested (after a map change, old verdicts no longer hold)."""
+        self._tested = np.empty(0, dtype=np.int64)
+
+    def retire_edges_where(self, bad: np.ndarray) -> int:
+        """Retire the live edges flagged in `bad` (aligned with `edge_array()`); returns count."""
+        live = np.flatnonzero(np.asarray(self._edge_alive, dtype=bool))
+        hit = live[np.asarray(bad, dtype=bool)]
+        for e in hit.tolist():
+            self._edge_alive[e] = False
+        if len(hit):
+            self._csr = None
+        return int(len(hit))
+
+    # -------------------------------------------------------------- neighbours
+    def _alive_tree(self) -> tuple[cKDTree, np.ndarray]:
+        if self._tree is None:
+            idx = np.flatnonzero(self.alive)
+            self._tree = cKDTree(self._cells[idx].astype(np.float64))
+            self._tree_idx = idx
+        return self._tree, self._tree_idx
+
+    def knn_pairs(self, sources: np.ndarray, k: np.ndarray | int) -> np.ndarray:
+        """Pairs (source, neighbour) to each source's k nearest other resident nodes."""
+        sources = np.asarray(sources, dtype=np.int64).reshape(-1)
+        if len(sources) == 0:
+            return np.empty((0, 2), dtype=np.int64)
+        k_arr = np.broadcast_to(np.asarray(k, dtype=np.int64), sources.shape)
+        tree, idx = self._alive_tree()
+        kmax = int(min(k_arr.max() + 1, len(idx)))
+        if kmax <= 1:
+            return np.empty((0, 2), dtype=np.int64)
+        _, nb = tree.query(self._cells[sources].astype(np.float64), k=kmax)
+        nb = idx[np.asarray(nb).reshape(len(sources), kmax)]
+        # Cells are distinct, so each source is its own nearest neighbour (column 0).
+        nb = nb[:, 1:]
+        take = np.arange(kmax - 1)[None, :] < k_arr[:, None]
+        src = np.broadcast_to(sources[:, None], nb.shape)
+        return np.column_stack([src[take], nb[take]])
+
+    def connect_all(self, k: np.ndarray | int) -> int:
+        """Build step: union of every resident node's k-nearest pairs, each checked once."""
+        nodes = np.flatnonzero(self.alive)
+        kk = k if np.isscalar(k) else np.asarray(k)[nodes]
+        return self.try_pairs(self.knn_pairs(nodes, kk))
+
+    def insert_and_connect(self, cells: np.ndarray, k: np.ndarray | int,
+                           extra_pairs: np.ndarray | None = None) -> np.ndarray:
+        """Insert nodes one at a time, each linked to its k nearest among the nodes so far.
+
+        The k nearest of the j-th new node are taken from the resident nodes before the batch
+        (one KD-tree query) merged with the batch's earlier members, which is the same set as
+        inserting one by one; all pairs are then checked in one batch.
+        """
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        if len(cells) == 0:
+            return np.empty(0, dtype=np.int64)
+        k_arr = np.broadcast_to(np.asarray(k, dtype=np.int64), (len(cells),))
+        tree, idx = self._alive_tree()
+        kq = int(min(k_arr.max(), len(idx)))
+        pts = cells.astype(np.float64)
+        if kq > 0:
+            dist, nb = tree.query(pts, k=kq)
+            dist = np.asarray(dist).reshape(len(cells), kq)
+            nb = idx[np.asarray(nb).reshape(len(cells), kq)]
+        else:
+            dist = np.empty((len(cells), 0))
+            nb = np.empty((len(cells), 0), dtype=np.int64)
+        new = self.add_nodes(cells)
+        pairs = []
+        for j in range(len(cells)):
+            cand_d = np.concatenate([dist[j], np.hypot(*(pts[:j] - pts[j]).T)])
+            cand_i = np.concatenate([nb[j], new[:j]])
+            keep = cand_i != new[j]
+            cand_d, cand_i = cand_d[keep], cand_i[keep]
+            order = np.argsort(cand_d, kind="stable")[: int(k_arr[j])]
+            pairs.append(np.column_stack([np.full(len(order), new[j]), cand_i[order]]))
+        if extra_pairs is not None and len(extra_pairs):
+            pairs.append(np.asarray(extra_pairs, dtype=np.int64).reshape(-1, 2))
+        if pairs:
+            self.try_pairs(np.concatenate(pairs))
+        return new
+
+    # ------------------------------------------------------------------ search
+    def _graph(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._csr is None:
+            e = self.edge_array()
+            n = self.n
+            if len(e):
+                a = np.concatenate([e[:, 0], e[:, 1]])
+                b = np.concatenate([e[:, 1], e[:, 0]])
+                order = np.lexsort((b, a))
+                a, b = a[order], b[order]
+                d = (self._cells[a] - self._cells[b]).astype(np.float64)
+                w = np.sqrt((d * d).sum(axis=1))
+                indptr = np.zeros(n + 1, dtype=np.int64)
+                np.cumsum(np.bincount(a, minlength=n), out=indptr[1:])
+                self._csr = (indptr, b, w)
+            else:
+                self._csr = (np.zeros(n + 1, dtype=np.int64), np.empty(0, dtype=np.int64),
+                             np.empty(0, dtype=np.float64))
+        return self._csr
+
+    def query(self, s: int, t: int) -> Query:
+        """Shortest roadmap path between two node indices by graph A*."""
+        if s == t:
+            return Query(np.array([s]), self._cells[[s]].copy(), 0.0, 0)
+        indptr, indices, weights = self._graph()
+        path, length, exp = graph_astar(indptr, indices, weights,
+                                        self._cells[: self.n].astype(np.float64), s, t)
+        return Query(path, self._cells[path].copy(), float(length), int(exp))
+
+    def components(self) -> np.ndarray:
+        """(n,) component label of every node (retired nodes are singletons)."""
+        indptr, indices, weights = self._graph()
+        m = csr_matrix((weights, indices, indptr), shape=(self.n, self.n))
+        _, labels = connected_components(m, directed=False)
+        return labels.astype(np.int64)
