@@ -167,3 +167,24 @@ def test_generate_bad_family_or_param_exits_2(tmp_path, capsys):
     code, _, err = run(["maps", "generate", "maze", "--out", tmp_path / "m.txt"], capsys)
     assert code == 2 and "--out" in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("alg", ["astar", "prm", "prm-star", "prm-rebuild", "mira-prm",
+                                 "uniform-prm", "feedback-only", "loo-inspection"])
+def test_every_planner_runs_through_mira_plan(tmp_path, capsys, alg):
+    map_path = MOVINGAI / "room" / "room-32-32-4.map"
+    png = tmp_path / "p.png"
+    code, out, _ = run(["plan", map_path, "--poses", "1,1;30,30;1,30;30,1", "--algorithm", alg,
+                        "--ceiling", "60", "--seed", "3", "--json", "--plot", png], capsys)
+    doc = json.loads(out)
+    assert code == 0 and doc["algorithm"] == alg
+    assert doc["nodes_resident_max"] <= 60
+    assert doc["validated"] == doc["success"]
+    assert png.exists()
+
+
+def test_unknown_profile_exits_2(capsys):
+    map_path = MOVINGAI / "room" / "room-32-32-4.map"
+    code, _, err = run(["plan", map_path, "--poses", "1,1;30,30", "-a", "prm", "--profile",
+                        "fast"], capsys)
+    assert code == 2 and "unknown profile 'fast'" in err

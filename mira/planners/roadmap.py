@@ -138,9 +138,8 @@ class Roadmap:
         self._alive = np.zeros(max(capacity, 16), dtype=bool)
         self.n = 0
         self._index: dict[tuple[int, int], int] = {}
-        self._ea: list[int] = []
-        self._eb: list[int] = []
-        self._edge_alive: list[bool] = []
+        self._edges = np.empty((0, 2), dtype=np.int64)
+        self._edge_alive = np.empty(0, dtype=bool)
         self._tested = np.empty(0, dtype=np.int64)
         self.collision_checks = 0
         self.resident_max = 0
@@ -206,10 +205,8 @@ class Roadmap:
         self._alive[idx] = False
         for i in idx.tolist():
             self._index.pop(tuple(self._cells[i].tolist()), None)
-        gone = set(idx.tolist())
-        for e, (a, b) in enumerate(zip(self._ea, self._eb, strict=True)):
-            if self._edge_alive[e] and (a in gone or b in gone):
-                self._edge_alive[e] = False
+        dead = ~self._alive[: self.n]
+        self._edge_alive &= ~(dead[self._edges[:, 0]] | dead[self._edges[:, 1]])
         self._tree = None
         self._csr = None
         return len(idx)
@@ -218,16 +215,11 @@ class Roadmap:
     @property
     def n_edges(self) -> int:
         """Number of live edges."""
-        return int(sum(self._edge_alive))
+        return int(self._edge_alive.sum())
 
     def edge_array(self) -> np.ndarray:
         """(E, 2) node pairs of the live edges."""
-        if not self._ea:
-            return np.empty((0, 2), dtype=np.int64)
-        ea = np.asarray(self._ea, dtype=np.int64)
-        eb = np.asarray(self._eb, dtype=np.int64)
-        keep = np.asarray(self._edge_alive, dtype=bool)
-        return np.column_stack([ea[keep], eb[keep]])
+        return self._edges[self._edge_alive]
 
     def try_pairs(self, pairs: np.ndarray) -> int:
         """Collision-check the untested pairs among `pairs` once each; free ones become edges.
@@ -252,9 +244,8 @@ class Roadmap:
         self.collision_checks += len(cand)
         new = cand[ok]
         if len(new):
-            self._ea.extend(new[:, 0].tolist())
-            self._eb.extend(new[:, 1].tolist())
-            self._edge_alive.extend([True] * len(new))
+            self._edges = np.concatenate([self._edges, new])
+            self._edge_alive = np.concatenate([self._edge_alive, np.ones(len(new), dtype=bool)])
             self._csr = None
         return int(len(new))
 
@@ -264,10 +255,9 @@ class Roadmap:
 
     def retire_edges_where(self, bad: np.ndarray) -> int:
         """Retire the live edges flagged in `bad` (aligned with `edge_array()`); returns count."""
-        live = np.flatnonzero(np.asarray(self._edge_alive, dtype=bool))
+        live = np.flatnonzero(self._edge_alive)
         hit = live[np.asarray(bad, dtype=bool)]
-        for e in hit.tolist():
-            self._edge_alive[e] = False
+        self._edge_alive[hit] = False
         if len(hit):
             self._csr = None
         return int(len(hit))

@@ -267,18 +267,18 @@ class MiraPRMPlanner:
             while pending and pending[0].before_leg == j:
                 upd = pending.pop(0)
                 t_ev = time.perf_counter()
-                checks_before = ses.roadmap.collision_checks
                 ses, event = apply_update(self, ses, upd, times)
                 extra_checks += event.pop("_old_checks", 0)
                 carried_added += event.pop("_old_added", 0)
-                event.update(t_start=t_ev, checks_before=checks_before)
+                event.update(t_start=t_ev, checks_after_repair=ses.roadmap.collision_checks)
             leg, timed_out = self._run_leg(ses, j, deadline, times, counters)
             legs.append(leg)
             if event is not None:
                 event["event_time_s"] = time.perf_counter() - event.pop("t_start")
                 event["nodes_added"] = event["repair_nodes"] + leg.nodes_added
-                event["collision_checks"] = (ses.roadmap.collision_checks
-                                             - event.pop("checks_before") + leg.collision_checks)
+                event["collision_checks"] = (
+                    event["repair_checks"] + ses.roadmap.collision_checks
+                    - event.pop("checks_after_repair") + leg.collision_checks)
                 event["leg"] = j
                 events.append(event)
             if timed_out:

@@ -16,7 +16,7 @@ from scipy.spatial import cKDTree
 
 from mira.geometry import pairs_free
 from mira.planners.base import TimeBreakdown
-from mira.planners.mira_prm.guides import guide_cells, guide_samples, leg_guide
+from mira.planners.mira_prm.guides import coarse_map, guide_cells, guide_samples, leg_guide
 from mira.planners.mira_prm.priors import build_priors
 from mira.planners.mira_prm.sampling import k_field, sample_weighted
 
@@ -29,6 +29,17 @@ def _delta_mask(shape: tuple[int, int], cells: np.ndarray) -> np.ndarray:
     mask = np.zeros(shape, dtype=bool)
     mask[cells[:, 0], cells[:, 1]] = True
     return mask
+
+
+def _near(mask: np.ndarray, cells: np.ndarray, radius: float) -> np.ndarray:
+    """Cells within `radius` of `mask` (an EDT on the window around the cells only)."""
+    pad = int(np.ceil(radius)) + 1
+    lo = np.maximum(cells.min(axis=0) - pad, 0)
+    hi = np.minimum(cells.max(axis=0) + pad + 1, mask.shape)
+    out = np.zeros(mask.shape, dtype=bool)
+    window = mask[lo[0]:hi[0], lo[1]:hi[1]]
+    out[lo[0]:hi[0], lo[1]:hi[1]] = ndimage.distance_transform_edt(~window) <= radius
+    return out
 
 
 def apply_update(planner: MiraPRMPlanner, ses: Session, upd: MapUpdate,
@@ -46,6 +57,7 @@ def full_rebuild(planner: MiraPRMPlanner, ses: Session, upd: MapUpdate,
     grid = ses.grid.with_blocked(upd.cells)
     new = planner._build(grid, ses.poses, ses.rng, ses.ceiling, ses.n0, ses.b_max, times)
     event = {
+        "repair_checks": new.roadmap.collision_checks,
         "name": upd.name, "method": "full-rebuild", "repair_only_time_s":
         time.perf_counter() - t0, "repair_nodes": new.roadmap.n, "rebuild_nodes": new.roadmap.n,
         "nodes_deleted": ses.roadmap.resident, "edges_deleted": ses.roadmap.n_edges,
@@ -59,6 +71,7 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
     """Drop what the closure invalidates, resample near it, reconnect; keep everything else."""
     t0 = time.perf_counter()
     cfg, rm = ses.cfg, ses.roadmap
+    checks0 = rm.collision_checks
     cells = np.asarray(upd.cells, dtype=np.int64).reshape(-1, 2)
     grid = ses.grid.with_blocked(cells)
     delta = _delta_mask(grid.shape, cells)
@@ -97,6 +110,7 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
     first_leg = upd.before_leg
     changed = []
     crossed = np.zeros(grid.shape, dtype=bool)
+    cmap = coarse_map(grid, cfg.coarse_factor)
     for j in range(first_leg, len(ses.poses) - 1):
         old = ses.guides[j]
         if old.feasible:
@@ -107,7 +121,7 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
             hit = delta[gc[:, 0], gc[:, 1]].any()
         else:
             hit = False
-        new = leg_guide(grid, ses.poses[j], ses.poses[j + 1], cfg.coarse_factor)
+        new = leg_guide(grid, ses.poses[j], ses.poses[j + 1], cfg.coarse_factor, cmap=cmap)
         if hit or not np.array_equal(new.polyline, old.polyline):
             changed.append(j)
             ses.guides[j] = new
@@ -119,7 +133,7 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
     ses.k_of_cell = k_field(ses.priors.g, cfg)
     times.priors += time.perf_counter() - t_prior
 
-    region = ndimage.distance_transform_edt(~delta) <= r_rep
+    region = _near(delta, cells, r_rep)
     if crossed.any():
         region |= ndimage.distance_transform_edt(~crossed) <= ses.h
     region &= grid.free
@@ -140,6 +154,7 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
             st.batches = 0
             st.cool_left = 0
     event = {
+        "repair_checks": rm.collision_checks - checks0,
         "name": upd.name, "method": "local-repair",
         "repair_only_time_s": time.perf_counter() - t0, "repair_nodes": repair_nodes,
         "nodes_deleted": nodes_deleted, "edges_deleted": edges_deleted,
