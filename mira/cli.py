@@ -194,6 +194,10 @@ def plan(
     out: Annotated[Path | None, typer.Option(
         "--out", "-o", help="Write the paths file (accepted by `mira verify`).")] = None,
     plot: Annotated[Path | None, typer.Option(help="Draw the result as PNG.")] = None,
+    close: Annotated[list[str], typer.Option(
+        "--close", help="Apply a closure event from <map>.closures.json before a leg, "
+        "EVENT:LEG (LEG counts from 1; repeatable; planners that support map updates).")
+    ] = [],  # noqa: B006
 ) -> None:
     """Plan an ordered mission leg by leg, validate it independently, compare with A*."""
     from mira.evaluate import evaluate_mission
@@ -214,10 +218,11 @@ def plan(
     grid = load_grid(map_path)
     pose_arr = parse_poses(poses)
     check_poses(grid, pose_arr)
+    updates = _closure_updates(map_path, grid, close, len(pose_arr) - 1, algorithm)
     rng = rng_for("plan", grid.digest(), format_poses(pose_arr), algorithm, seed)
     warm_up()
     ev = evaluate_mission(grid, pose_arr, algorithm, rng, seed=seed, node_ceiling=ceiling,
-                          deadline_s=deadline, profile=profile)
+                          deadline_s=deadline, profile=profile, updates=updates)
     doc = ev.to_json()
     if out is not None:
         write_paths_file(out, pose_arr, ev.legs_waypoints(), algorithm=algorithm, seed=seed)
@@ -234,6 +239,33 @@ def plan(
         typer.echo(_plan_text(doc))
 
 
+def _closure_updates(map_path: Path, grid, items: list[str], n_legs: int, algorithm: str):
+    """Parse --close EVENT:LEG items against the map's closures sidecar."""
+    if not items:
+        return []
+    from mira.grid.io import closures_path, load_closures
+    from mira.planners.base import MapUpdate
+    from mira.planners.registry import supports_updates
+
+    if not supports_updates(algorithm):
+        raise InputError(f"--close: algorithm '{algorithm}' does not take map updates")
+    closures = load_closures(map_path, shape=grid.shape)
+    updates = []
+    for item in items:
+        name, sep, leg = item.rpartition(":")
+        if not sep or not leg.strip().isdigit():
+            raise InputError(f"--close '{item}': expected EVENT:LEG, e.g. gate-lower:5")
+        if name not in closures:
+            raise InputError(f"--close '{item}': no event '{name}' in "
+                             f"{closures_path(map_path)} (events: "
+                             f"{', '.join(closures) or 'none'})")
+        k = int(leg)
+        if not 1 <= k <= n_legs:
+            raise InputError(f"--close '{item}': LEG must be between 1 and {n_legs}")
+        updates.append(MapUpdate(k - 1, closures[name], name))
+    return updates
+
+
 def _plan_text(doc: dict) -> str:
     ratio = f"{doc['ref_ratio']:.4f}" if doc["ref_ratio"] is not None else "n/a"
     lines = [
@@ -247,6 +279,9 @@ def _plan_text(doc: dict) -> str:
         f"wall time:  {doc['wall_time_s'] * 1000:.2f} ms",
         f"checks:     {doc['collision_checks']} collision, {doc['search_expansions']} expansions",
     ]
+    for ev in doc.get("events", []):
+        lines.append(f"event:      {ev['name']} before leg {ev['leg'] + 1} ({ev['method']}): "
+                     f"{ev['event_time_s'] * 1000:.2f} ms, {ev['nodes_added']} nodes added")
     return "\n".join(lines)
 
 

@@ -116,6 +116,7 @@ class Evaluation:
             **{k: v for k, v in self.validation.to_dict().items() if k != "path_length"},
             "validated_path_length": self.validation.path_length,
             "leg_results": legs,
+            "events": self.result.events,
         }
 
 

@@ -188,3 +188,20 @@ def test_unknown_profile_exits_2(capsys):
     code, _, err = run(["plan", map_path, "--poses", "1,1;30,30", "-a", "prm", "--profile",
                         "fast"], capsys)
     assert code == 2 and "unknown profile 'fast'" in err
+
+
+def test_plan_with_a_closure_event(tmp_path, capsys):
+    map_path = tmp_path / "gc.map"
+    run(["maps", "generate", "gate-closure", "--out", map_path], capsys)
+    _, poses, _ = run(["missions", "generate", map_path, "--pattern", "cross-zone",
+                       "--targets", "6", "--seed", "2"], capsys)
+    code, out, _ = run(["plan", map_path, "--poses", poses.strip(), "-a", "mira-prm",
+                        "--close", "pcs-aisle:3", "--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and doc["validated"]
+    [event] = doc["events"]
+    assert event["name"] == "pcs-aisle" and event["leg"] == 2
+    assert event["method"] == "local-repair" and event["nodes_added"] < 420
+    code, _, err = run(["plan", map_path, "--poses", poses.strip(), "-a", "mira-prm",
+                        "--close", "pcs-aisle:99"], capsys)
+    assert code == 2 and "LEG must be between 1 and 6" in err

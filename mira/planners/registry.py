@@ -79,6 +79,11 @@ def get_spec(name: str) -> PlannerSpec:
         ) from None
 
 
+def supports_updates(name: str) -> bool:
+    """True when the algorithm accepts map updates between legs (the MIRA-PRM family)."""
+    return isinstance(get_spec(name).factory(), MiraPRMPlanner)
+
+
 def make_planner(name: str, profile: str | None = None) -> Planner:
     """A fresh planner instance for `name` (and profile)."""
     return get_spec(name).factory(profile)

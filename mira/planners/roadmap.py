@@ -263,7 +263,8 @@ class Roadmap:
         return int(len(hit))
 
     # -------------------------------------------------------------- neighbours
-    def _alive_tree(self) -> tuple[cKDTree, np.ndarray]:
+    def alive_tree(self) -> tuple[cKDTree, np.ndarray]:
+        """KD-tree over the resident nodes (cached until nodes change) and their indices."""
         if self._tree is None:
             idx = np.flatnonzero(self.alive)
             self._tree = cKDTree(self._cells[idx].astype(np.float64))
@@ -276,7 +277,7 @@ class Roadmap:
         if len(sources) == 0:
             return np.empty((0, 2), dtype=np.int64)
         k_arr = np.broadcast_to(np.asarray(k, dtype=np.int64), sources.shape)
-        tree, idx = self._alive_tree()
+        tree, idx = self.alive_tree()
         kmax = int(min(k_arr.max() + 1, len(idx)))
         if kmax <= 1:
             return np.empty((0, 2), dtype=np.int64)
@@ -306,7 +307,7 @@ class Roadmap:
         if len(cells) == 0:
             return np.empty(0, dtype=np.int64)
         k_arr = np.broadcast_to(np.asarray(k, dtype=np.int64), (len(cells),))
-        tree, idx = self._alive_tree()
+        tree, idx = self.alive_tree()
         kq = int(min(k_arr.max(), len(idx)))
         pts = cells.astype(np.float64)
         if kq > 0:

@@ -89,13 +89,23 @@ def nearest_node_distance(samples: np.ndarray, nodes: np.ndarray,
     return np.asarray(dist, dtype=np.float64)
 
 
+def _quantile_linear(values: np.ndarray, q: float) -> float:
+    """numpy's default ('linear') quantile via a partial sort (np.quantile costs ~20x more)."""
+    n = len(values)
+    pos = q * (n - 1)
+    lo = int(np.floor(pos))
+    hi = min(lo + 1, n - 1)
+    part = np.partition(values, (lo, hi))
+    return float(part[lo] + (part[hi] - part[lo]) * (pos - lo))
+
+
 def _support_terms(delta: np.ndarray, cfg: DiagnoseConfig) -> tuple[float, float, float]:
     """(S, Uf, Es) from the normalised sample distances; all 0 when there are no samples."""
     if len(delta) == 0:
         return 0.0, 0.0, 0.0
     support = float(np.minimum(delta, cfg.support_cap).mean())
     uf = float((delta > cfg.rho_s).mean())
-    q90 = float(np.quantile(delta, 0.9)) if np.all(np.isfinite(delta)) else np.inf
+    q90 = _quantile_linear(delta, 0.9) if np.all(np.isfinite(delta)) else np.inf
     return support, uf, max(0.0, q90 - 1.0)
 
 

@@ -15,7 +15,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
@@ -126,14 +125,15 @@ class MiraPRMPlanner:
     # ------------------------------------------------------------------ legs
     def _diagnose(self, ses: Session, leg: int, q: Query) -> Diagnosis:
         rm = ses.roadmap
-        alive = rm.cells[rm.alive]
+        tree, idx = rm.alive_tree()
+        alive = rm.cells[idx]
         guide = ses.guides[leg]
         return diagnose(
             ses.samples[leg], alive, ses.h, success=q.success,
             raw_path=q.cells if q.success else None,
             raw_length=q.length if q.success else math.inf,
             guide_length=guide.length, expansions=q.expansions, n_nodes=len(alive),
-            cfg=ses.cfg.diagnose, tree=cKDTree(alive.astype(np.float64)),
+            cfg=ses.cfg.diagnose, tree=tree,
         )
 
     def _refine(self, ses: Session, leg: int, d: Diagnosis, s: int, t: int,
