@@ -145,12 +145,15 @@ def evaluate_mission(
     planner = get_spec(algorithm).factory(profile)
     poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
     budget = Budget(node_ceiling=node_ceiling)
+    # A cache-free view of the map: every run pays for its own clearance and component maps
+    # inside the timer, whatever ran before it in this process.
+    fresh = OccupancyGrid(grid.free, grid.resolution, grid.name, dict(grid.meta))
     t0 = time.perf_counter()
     if updates:
-        result = planner.plan_mission(grid, poses, rng, budget, t0 + deadline_s,
+        result = planner.plan_mission(fresh, poses, rng, budget, t0 + deadline_s,
                                       updates=updates)
     else:
-        result = planner.plan_mission(grid, poses, rng, budget, t0 + deadline_s)
+        result = planner.plan_mission(fresh, poses, rng, budget, t0 + deadline_s)
     wall = time.perf_counter() - t0
     legs = [leg.waypoints for leg in result.legs]
     validation, reference = _check_by_map_version(grid, poses, legs, updates)

@@ -13,13 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from mira.astar_grid import _sift_down, _sift_up
 from mira.geometry import pairs_free
 from mira.grid.occupancy import OccupancyGrid
+from mira.planners.kernels import component_labels, incremental_knn_pairs
 
 _KEY = np.int64(1) << 32
 
@@ -235,10 +234,15 @@ class Roadmap:
         keys = np.unique(lo[keep] * _KEY + hi[keep])
         if len(keys) == 0:
             return 0
-        fresh = keys[~np.isin(keys, self._tested, assume_unique=True)]
+        if len(self._tested):
+            at = np.searchsorted(self._tested, keys)
+            seen = self._tested[np.minimum(at, len(self._tested) - 1)] == keys
+            fresh = keys[~seen]
+        else:
+            fresh = keys
         if len(fresh) == 0:
             return 0
-        self._tested = np.union1d(self._tested, fresh)
+        self._tested = np.sort(np.concatenate([self._tested, fresh]))
         cand = np.column_stack([fresh // _KEY, fresh % _KEY])
         ok = pairs_free(self.grid.free, self._cells, cand)
         self.collision_checks += len(cand)
@@ -299,37 +303,22 @@ class Roadmap:
                            extra_pairs: np.ndarray | None = None) -> np.ndarray:
         """Insert nodes one at a time, each linked to its k nearest among the nodes so far.
 
-        The k nearest of the j-th new node are taken from the resident nodes before the batch
-        (one KD-tree query) merged with the batch's earlier members, which is the same set as
-        inserting one by one; all pairs are then checked in one batch.
+        The j-th new node's candidates are the nodes resident before the batch plus the
+        batch's earlier members, exactly as inserting one by one; all pairs are then
+        collision-checked in one batch.
         """
         cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
         if len(cells) == 0:
             return np.empty(0, dtype=np.int64)
-        k_arr = np.broadcast_to(np.asarray(k, dtype=np.int64), (len(cells),))
-        tree, idx = self.alive_tree()
-        kq = int(min(k_arr.max(), len(idx)))
-        pts = cells.astype(np.float64)
-        if kq > 0:
-            dist, nb = tree.query(pts, k=kq)
-            dist = np.asarray(dist).reshape(len(cells), kq)
-            nb = idx[np.asarray(nb).reshape(len(cells), kq)]
-        else:
-            dist = np.empty((len(cells), 0))
-            nb = np.empty((len(cells), 0), dtype=np.int64)
+        k_arr = np.ascontiguousarray(np.broadcast_to(np.asarray(k, dtype=np.int64),
+                                                     (len(cells),)))
+        old_idx = np.flatnonzero(self.alive)
+        old_pts = self._cells[old_idx].astype(np.float64)
         new = self.add_nodes(cells)
-        pairs = []
-        for j in range(len(cells)):
-            cand_d = np.concatenate([dist[j], np.hypot(*(pts[:j] - pts[j]).T)])
-            cand_i = np.concatenate([nb[j], new[:j]])
-            keep = cand_i != new[j]
-            cand_d, cand_i = cand_d[keep], cand_i[keep]
-            order = np.argsort(cand_d, kind="stable")[: int(k_arr[j])]
-            pairs.append(np.column_stack([np.full(len(order), new[j]), cand_i[order]]))
+        pairs = incremental_knn_pairs(old_pts, old_idx, cells.astype(np.float64), new, k_arr)
         if extra_pairs is not None and len(extra_pairs):
-            pairs.append(np.asarray(extra_pairs, dtype=np.int64).reshape(-1, 2))
-        if pairs:
-            self.try_pairs(np.concatenate(pairs))
+            pairs = np.concatenate([pairs, np.asarray(extra_pairs, dtype=np.int64).reshape(-1, 2)])
+        self.try_pairs(pairs)
         return new
 
     # ------------------------------------------------------------------ search
@@ -363,7 +352,4 @@ class Roadmap:
 
     def components(self) -> np.ndarray:
         """(n,) component label of every node (retired nodes are singletons)."""
-        indptr, indices, weights = self._graph()
-        m = csr_matrix((weights, indices, indptr), shape=(self.n, self.n))
-        _, labels = connected_components(m, directed=False)
-        return labels.astype(np.int64)
+        return component_labels(self.n, np.ascontiguousarray(self.edge_array()))

@@ -9,9 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-_CHUNK = 1 << 20  # max points x segments evaluated at once in point_polyline_distance
+from mira.planners.kernels import nearest_distance, polyline_distance
 
 
 @dataclass(frozen=True)
@@ -51,42 +50,25 @@ class Diagnosis:
 def point_polyline_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
     """Exact Euclidean distance from each point to a polyline (inf for an empty polyline).
 
-    Vectorised over points x segments (chunked over points to bound memory); a one-vertex
-    polyline is a single point.
+    A one-vertex polyline is a single point.
     """
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    poly = np.asarray(polyline, dtype=np.float64).reshape(-1, 2)
-    if len(poly) == 0:
-        return np.full(len(pts), np.inf)
-    if len(poly) == 1:
-        return np.hypot(*(pts - poly[0]).T)
-    a, d = poly[:-1], np.diff(poly, axis=0)
-    len2 = np.einsum("ij,ij->i", d, d)
-    safe = np.where(len2 > 0.0, len2, 1.0)
-    out = np.empty(len(pts))
-    step = max(1, _CHUNK // len(a))
-    for lo in range(0, len(pts), step):
-        rel = pts[lo:lo + step, None, :] - a[None, :, :]  # (p, m, 2)
-        t = np.clip(np.einsum("pmj,mj->pm", rel, d) / safe, 0.0, 1.0)
-        t = np.where(len2 > 0.0, t, 0.0)
-        diff = rel - t[..., None] * d[None, :, :]
-        out[lo:lo + step] = np.sqrt(np.einsum("pmj,pmj->pm", diff, diff).min(axis=1))
-    return out
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
+    poly = np.ascontiguousarray(np.asarray(polyline, dtype=np.float64).reshape(-1, 2))
+    return polyline_distance(pts, poly)
 
 
 def nearest_node_distance(samples: np.ndarray, nodes: np.ndarray,
-                          tree: cKDTree | None = None) -> np.ndarray:
-    """Euclidean distance from each sample to its nearest roadmap node (inf without nodes)."""
-    pts = np.asarray(samples, dtype=np.float64).reshape(-1, 2)
+                          tree: object | None = None) -> np.ndarray:
+    """Euclidean distance from each sample to its nearest roadmap node (inf without nodes).
+
+    Exact brute force in compiled code (roadmaps hold a few hundred nodes); `tree` is
+    accepted for callers that have one and is not needed.
+    """
+    pts = np.ascontiguousarray(np.asarray(samples, dtype=np.float64).reshape(-1, 2))
     if len(pts) == 0:
         return np.zeros(0)
-    if tree is None:
-        nodes = np.asarray(nodes, dtype=np.float64).reshape(-1, 2)
-        if len(nodes) == 0:
-            return np.full(len(pts), np.inf)
-        tree = cKDTree(nodes)
-    dist, _ = tree.query(pts, k=1)
-    return np.asarray(dist, dtype=np.float64)
+    nodes = np.ascontiguousarray(np.asarray(nodes, dtype=np.float64).reshape(-1, 2))
+    return nearest_distance(pts, nodes)
 
 
 def _quantile_linear(values: np.ndarray, q: float) -> float:
@@ -135,7 +117,7 @@ def diagnosis_score(support: float, uf: float, detour: float, deviation: float,
 def diagnose(samples: np.ndarray, nodes: np.ndarray, h: float, *, success: bool,
              raw_path: np.ndarray | None, raw_length: float, guide_length: float,
              expansions: int, n_nodes: int, cfg: DiagnoseConfig = DiagnoseConfig(),
-             tree: cKDTree | None = None) -> Diagnosis:
+             tree: object | None = None) -> Diagnosis:
     """Diagnose one roadmap query against its guide samples (spec 7.3).
 
     With K = 0 samples, S, Uf, Es and (on success) Dev are defined as 0 and `delta` /

@@ -125,15 +125,14 @@ class MiraPRMPlanner:
     # ------------------------------------------------------------------ legs
     def _diagnose(self, ses: Session, leg: int, q: Query) -> Diagnosis:
         rm = ses.roadmap
-        tree, idx = rm.alive_tree()
-        alive = rm.cells[idx]
+        alive = rm.cells[rm.alive]
         guide = ses.guides[leg]
         return diagnose(
             ses.samples[leg], alive, ses.h, success=q.success,
             raw_path=q.cells if q.success else None,
             raw_length=q.length if q.success else math.inf,
             guide_length=guide.length, expansions=q.expansions, n_nodes=len(alive),
-            cfg=ses.cfg.diagnose, tree=tree,
+            cfg=ses.cfg.diagnose,
         )
 
     def _refine(self, ses: Session, leg: int, d: Diagnosis, s: int, t: int,

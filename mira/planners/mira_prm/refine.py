@@ -12,15 +12,20 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from mira.grid.occupancy import OccupancyGrid
+from mira.planners.kernels import (
+    cumulative_arc,
+    nearest_distance,
+    nearest_index,
+    points_at_arc,
+    project_arc,
+    snap_cells,
+)
 from mira.planners.mira_prm.diagnose import Diagnosis
 
 KINDS = ("bridge", "sparse", "separated", "distributed")
 _NO_LINK = (-1, -1)
-# 3x3 offsets in row-major order, so argmax's first-max rule is the lowest row-major index.
-_OFFSETS = np.array([(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1)], dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -66,19 +71,8 @@ def snap_with_mask(grid: OccupancyGrid, cells: np.ndarray) -> tuple[np.ndarray, 
     `keep[i]` is False when the 3x3 around position i holds no free cell (its row is then
     meaningless). Ties go to the lowest row-major index.
     """
-    pos = np.rint(np.asarray(cells, dtype=np.float64).reshape(-1, 2)).astype(np.int64)
-    pos[:, 0] = np.clip(pos[:, 0], 0, grid.height - 1)
-    pos[:, 1] = np.clip(pos[:, 1], 0, grid.width - 1)
-    cand = pos[:, None, :] + _OFFSETS[None, :, :]  # (k, 9, 2)
-    inside = ((cand[..., 0] >= 0) & (cand[..., 0] < grid.height)
-              & (cand[..., 1] >= 0) & (cand[..., 1] < grid.width))
-    r = np.clip(cand[..., 0], 0, grid.height - 1)
-    c = np.clip(cand[..., 1], 0, grid.width - 1)
-    ok = inside & grid.free[r, c]
-    score = np.where(ok, grid.clearance[r, c], -np.inf)
-    best = np.argmax(score, axis=1) if len(pos) else np.zeros(0, np.int64)
-    snapped = cand[np.arange(len(pos)), best]
-    return snapped.astype(np.int64), ok.any(axis=1)
+    pos = np.ascontiguousarray(np.asarray(cells, dtype=np.float64).reshape(-1, 2))
+    return snap_cells(grid.free, grid.clearance, pos)
 
 
 def snap(grid: OccupancyGrid, cells: np.ndarray) -> np.ndarray:
@@ -108,37 +102,22 @@ def _cumulative_arc(guide: np.ndarray) -> np.ndarray:
     """Arc length at each guide vertex (first is 0)."""
     if len(guide) == 0:
         return np.zeros(0)
-    return np.r_[0.0, np.cumsum(np.hypot(*np.diff(guide, axis=0).T))]
+    return cumulative_arc(np.ascontiguousarray(guide, dtype=np.float64))
 
 
 def _points_at_arc(guide: np.ndarray, cum: np.ndarray,
                    arc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Positions and unit normals of the guide at the given arc lengths (clipped to [0, L])."""
-    arc = np.clip(np.asarray(arc, dtype=np.float64), 0.0, cum[-1])
-    if len(guide) == 1:
-        return np.repeat(guide, len(arc), axis=0), np.zeros((len(arc), 2))
-    seg = np.clip(np.searchsorted(cum, arc, side="right") - 1, 0, len(guide) - 2)
-    d = guide[seg + 1] - guide[seg]
-    seglen = cum[seg + 1] - cum[seg]
-    frac = (arc - cum[seg]) / seglen
-    pos = guide[seg] + frac[:, None] * d
-    normal = np.stack([-d[:, 1], d[:, 0]], axis=1) / seglen[:, None]
-    return pos, normal
+    arc = np.ascontiguousarray(np.asarray(arc, dtype=np.float64).reshape(-1))
+    return points_at_arc(np.ascontiguousarray(guide, dtype=np.float64), cum, arc)
 
 
 def _project_arc(guide: np.ndarray, cum: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Arc length of the closest guide point to each point, made non-decreasing along the list."""
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
     if len(pts) == 0 or len(guide) < 2:
         return np.zeros(len(pts))
-    a, d = guide[:-1], np.diff(guide, axis=0)
-    len2 = np.einsum("ij,ij->i", d, d)
-    rel = pts[:, None, :] - a[None, :, :]
-    t = np.clip(np.einsum("pmj,mj->pm", rel, d) / len2, 0.0, 1.0)
-    diff = rel - t[..., None] * d[None, :, :]
-    seg = np.argmin(np.einsum("pmj,pmj->pm", diff, diff), axis=1)
-    arc = cum[seg] + t[np.arange(len(pts)), seg] * np.sqrt(len2[seg])
-    return np.maximum.accumulate(arc)
+    return project_arc(np.ascontiguousarray(guide, dtype=np.float64), cum, pts)
 
 
 # --------------------------------------------------------------------------------------------
@@ -152,16 +131,14 @@ class _Batch:
     grid: OccupancyGrid
     nodes: np.ndarray
     cap: int
-    tree: cKDTree | None = None
     taken: set = field(default_factory=set)
     cells: list = field(default_factory=list)
     kinds: list = field(default_factory=list)
     links: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        """Index the existing nodes (KD-tree and rounded-cell set)."""
-        if len(self.nodes):
-            self.tree = cKDTree(self.nodes)
+        """Index the existing nodes (rounded-cell set)."""
+        self.nodes = np.ascontiguousarray(self.nodes, dtype=np.float64)
         self.taken = {tuple(c) for c in np.rint(self.nodes).astype(np.int64).tolist()}
 
     @property
@@ -171,9 +148,9 @@ class _Batch:
 
     def node_distances(self, cells: np.ndarray) -> np.ndarray:
         """Distance from each cell to the nearest existing node (inf without nodes)."""
-        if self.tree is None or len(cells) == 0:
+        if len(self.nodes) == 0 or len(cells) == 0:
             return np.full(len(cells), math.inf)
-        return np.asarray(self.tree.query(np.asarray(cells, dtype=np.float64))[0]).reshape(-1)
+        return nearest_distance(_f64(cells), self.nodes)
 
     def pick_distance(self, cell: np.ndarray) -> float:
         """Distance from a cell to the nearest cell already picked in this batch."""
@@ -204,14 +181,20 @@ class _Batch:
 # the four evidence types
 
 
-def _bridge_positions(samples: np.ndarray, guide: np.ndarray, tree_a: cKDTree, tree_b: cKDTree,
+def _f64(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(-1, 2))
+
+
+def _bridge_positions(samples: np.ndarray, guide: np.ndarray, nodes_a: np.ndarray,
+                      nodes_b: np.ndarray,
                       h: float, b: int, rho_s: float) -> np.ndarray:
     """Evenly spaced anchors on the guide arc between the last A- and first B-supported sample."""
     cum = _cumulative_arc(guide)
     arcs = _project_arc(guide, cum, samples)
     radius = rho_s * h
-    sup_a = np.flatnonzero(tree_a.query(samples)[0] <= radius) if len(samples) else []
-    sup_b = np.flatnonzero(tree_b.query(samples)[0] <= radius) if len(samples) else []
+    pts = _f64(samples)
+    sup_a = np.flatnonzero(nearest_distance(pts, nodes_a) <= radius) if len(pts) else []
+    sup_b = np.flatnonzero(nearest_distance(pts, nodes_b) <= radius) if len(pts) else []
     arc_a = arcs[sup_a[-1]] if len(sup_a) else 0.0  # s itself is an A node
     arc_b = arcs[sup_b[0]] if len(sup_b) else cum[-1]  # t itself is a B node
     lo, hi = min(arc_a, arc_b), max(arc_a, arc_b)
@@ -219,12 +202,12 @@ def _bridge_positions(samples: np.ndarray, guide: np.ndarray, tree_a: cKDTree, t
     return _points_at_arc(guide, cum, np.linspace(lo, hi, n))[0]
 
 
-def _fallback_bridge_positions(nodes_a: np.ndarray, tree_b: cKDTree, h: float,
+def _fallback_bridge_positions(nodes_a: np.ndarray, nodes_b: np.ndarray, h: float,
                                b: int) -> np.ndarray:
     """No guide: midpoints of n equal pieces of the segment between the closest A-B node pair."""
-    dist, j = tree_b.query(nodes_a)
+    dist, j = nearest_distance(nodes_a, nodes_b), nearest_index(nodes_a, nodes_b)
     i = int(np.argmin(dist))
-    pa, pb = nodes_a[i], tree_b.data[int(j[i])]
+    pa, pb = nodes_a[i], nodes_b[int(j[i])]
     n = min(b, max(1, math.ceil(float(dist[i]) / (h / 2.0))))
     frac = (np.arange(n) + 0.5) / n
     return pa + frac[:, None] * (pb - pa)
@@ -237,17 +220,17 @@ def _add_bridges(batch: _Batch, samples: np.ndarray, guide: np.ndarray, comp: np
         return
     idx_a = np.flatnonzero(comp == comp[s_idx])
     idx_b = np.flatnonzero(comp == comp[t_idx])
-    tree_a, tree_b = cKDTree(batch.nodes[idx_a]), cKDTree(batch.nodes[idx_b])
+    nodes_a, nodes_b = _f64(batch.nodes[idx_a]), _f64(batch.nodes[idx_b])
     if len(guide):
-        pos = _bridge_positions(samples, guide, tree_a, tree_b, h, batch.cap, cfg.rho_s)
+        pos = _bridge_positions(samples, guide, nodes_a, nodes_b, h, batch.cap, cfg.rho_s)
     else:
-        pos = _fallback_bridge_positions(batch.nodes[idx_a], tree_b, h, batch.cap)
+        pos = _fallback_bridge_positions(nodes_a, nodes_b, h, batch.cap)
     snapped, keep = snap_with_mask(batch.grid, pos)
     cells = snapped[keep]
     if len(cells) == 0:
         return
-    near_a = idx_a[np.asarray(tree_a.query(cells.astype(np.float64))[1]).reshape(-1)]
-    near_b = idx_b[np.asarray(tree_b.query(cells.astype(np.float64))[1]).reshape(-1)]
+    near_a = idx_a[nearest_index(_f64(cells), nodes_a)]
+    near_b = idx_b[nearest_index(_f64(cells), nodes_b)]
     for cell, a, b in zip(cells, near_a.tolist(), near_b.tolist(), strict=True):
         batch.add(cell, "bridge", (a, b))
 

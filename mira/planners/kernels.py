@@ -1,0 +1,262 @@
+"""Small compiled kernels for roadmap planners: distances and graph components.
+
+Roadmaps here hold at most a few hundred nodes, so exact brute force in compiled code beats
+building a KD-tree or a sparse matrix for every call.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True)
+def nearest_distance(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Euclidean distance from each point (K, 2) to its nearest node (n, 2); inf if n = 0."""
+    k = points.shape[0]
+    out = np.full(k, np.inf)
+    for i in range(k):
+        best = np.inf
+        for j in range(nodes.shape[0]):
+            dr = points[i, 0] - nodes[j, 0]
+            dc = points[i, 1] - nodes[j, 1]
+            d = dr * dr + dc * dc
+            if d < best:
+                best = d
+        out[i] = np.sqrt(best)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def polyline_distance(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Exact distance from each point (K, 2) to a polyline (m, 2); inf for an empty polyline."""
+    k = points.shape[0]
+    m = poly.shape[0]
+    out = np.full(k, np.inf)
+    for i in range(k):
+        px = points[i, 0]
+        py = points[i, 1]
+        best = np.inf
+        if m == 1:
+            dx = px - poly[0, 0]
+            dy = py - poly[0, 1]
+            best = dx * dx + dy * dy
+        for s in range(m - 1):
+            ax = poly[s, 0]
+            ay = poly[s, 1]
+            dx = poly[s + 1, 0] - ax
+            dy = poly[s + 1, 1] - ay
+            len2 = dx * dx + dy * dy
+            t = 0.0
+            if len2 > 0.0:
+                t = ((px - ax) * dx + (py - ay) * dy) / len2
+                t = min(1.0, max(0.0, t))
+            ex = px - (ax + t * dx)
+            ey = py - (ay + t * dy)
+            d = ex * ex + ey * ey
+            if d < best:
+                best = d
+        out[i] = np.sqrt(best)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _find(parent: np.ndarray, x: int) -> int:
+    root = x
+    while parent[root] != root:
+        root = parent[root]
+    while parent[x] != root:
+        nxt = parent[x]
+        parent[x] = root
+        x = nxt
+    return root
+
+
+@njit(cache=True, nogil=True)
+def component_labels(n: int, edges: np.ndarray) -> np.ndarray:
+    """Connected-component label of each of n nodes (labels 0.. in order of first node)."""
+    parent = np.arange(n)
+    for e in range(edges.shape[0]):
+        a = _find(parent, edges[e, 0])
+        b = _find(parent, edges[e, 1])
+        if a != b:
+            if a < b:
+                parent[b] = a
+            else:
+                parent[a] = b
+    labels = np.full(n, -1, dtype=np.int64)
+    nxt = 0
+    out = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        r = _find(parent, i)
+        if labels[r] < 0:
+            labels[r] = nxt
+            nxt += 1
+        out[i] = labels[r]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def snap_cells(free: np.ndarray, clearance: np.ndarray, pos: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Round, clip into the grid, then move each position to the max-clearance free cell of its
+    3x3 (ties: lowest row-major index); keep[i] is False when that 3x3 has no free cell."""
+    h, w = free.shape
+    k = pos.shape[0]
+    out = np.zeros((k, 2), dtype=np.int64)
+    keep = np.zeros(k, dtype=np.bool_)
+    for i in range(k):
+        r0 = min(max(int(np.rint(pos[i, 0])), 0), h - 1)
+        c0 = min(max(int(np.rint(pos[i, 1])), 0), w - 1)
+        best = -1.0
+        br = r0
+        bc = c0
+        for dr in range(-1, 2):
+            for dc in range(-1, 2):
+                r = r0 + dr
+                c = c0 + dc
+                if 0 <= r < h and 0 <= c < w and free[r, c] and clearance[r, c] > best:
+                    best = clearance[r, c]
+                    br = r
+                    bc = c
+        out[i, 0] = br
+        out[i, 1] = bc
+        keep[i] = best >= 0.0
+    return out, keep
+
+
+@njit(cache=True, nogil=True)
+def cumulative_arc(guide: np.ndarray) -> np.ndarray:
+    """Arc length at each polyline vertex (first is 0)."""
+    m = guide.shape[0]
+    out = np.zeros(m)
+    for i in range(1, m):
+        dr = guide[i, 0] - guide[i - 1, 0]
+        dc = guide[i, 1] - guide[i - 1, 1]
+        out[i] = out[i - 1] + np.sqrt(dr * dr + dc * dc)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def points_at_arc(guide: np.ndarray, cum: np.ndarray, arc: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and unit normals of a polyline at arc lengths (clipped to [0, L])."""
+    k = arc.shape[0]
+    m = guide.shape[0]
+    pos = np.zeros((k, 2))
+    normal = np.zeros((k, 2))
+    total = cum[m - 1]
+    for i in range(k):
+        a = min(max(arc[i], 0.0), total)
+        if m == 1:
+            pos[i, 0] = guide[0, 0]
+            pos[i, 1] = guide[0, 1]
+            continue
+        s = np.searchsorted(cum, a, side="right") - 1
+        s = min(max(s, 0), m - 2)
+        dr = guide[s + 1, 0] - guide[s, 0]
+        dc = guide[s + 1, 1] - guide[s, 1]
+        seglen = cum[s + 1] - cum[s]
+        frac = (a - cum[s]) / seglen
+        pos[i, 0] = guide[s, 0] + frac * dr
+        pos[i, 1] = guide[s, 1] + frac * dc
+        normal[i, 0] = -dc / seglen
+        normal[i, 1] = dr / seglen
+    return pos, normal
+
+
+@njit(cache=True, nogil=True)
+def project_arc(guide: np.ndarray, cum: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Arc length of the closest polyline point to each point, made non-decreasing."""
+    k = points.shape[0]
+    m = guide.shape[0]
+    out = np.zeros(k)
+    if m < 2:
+        return out
+    run = -np.inf
+    for i in range(k):
+        px = points[i, 0]
+        py = points[i, 1]
+        best = np.inf
+        best_arc = 0.0
+        for s in range(m - 1):
+            ax = guide[s, 0]
+            ay = guide[s, 1]
+            dx = guide[s + 1, 0] - ax
+            dy = guide[s + 1, 1] - ay
+            len2 = dx * dx + dy * dy
+            t = min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy) / len2))
+            ex = px - (ax + t * dx)
+            ey = py - (ay + t * dy)
+            d = ex * ex + ey * ey
+            if d < best:
+                best = d
+                best_arc = cum[s] + t * np.sqrt(len2)
+        run = max(run, best_arc)
+        out[i] = run
+    return out
+
+
+@njit(cache=True, nogil=True)
+def nearest_index(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Index of the nearest node (n, 2) to each point (K, 2) (first on ties); -1 if n = 0."""
+    k = points.shape[0]
+    out = np.full(k, -1, dtype=np.int64)
+    for i in range(k):
+        best = np.inf
+        for j in range(nodes.shape[0]):
+            dr = points[i, 0] - nodes[j, 0]
+            dc = points[i, 1] - nodes[j, 1]
+            d = dr * dr + dc * dc
+            if d < best:
+                best = d
+                out[i] = j
+    return out
+
+
+@njit(cache=True, nogil=True)
+def incremental_knn_pairs(old_pts: np.ndarray, old_idx: np.ndarray, new_pts: np.ndarray,
+                          new_idx: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Pairs linking each new node j to its k[j] nearest among the old nodes and new[:j].
+
+    Ties keep the earlier candidate (old nodes in order, then earlier new nodes), the order a
+    stable sort of the candidate distances gives.
+    """
+    b = new_pts.shape[0]
+    n = old_pts.shape[0]
+    total = 0
+    for j in range(b):
+        total += min(k[j], n + j)
+    out = np.empty((total, 2), dtype=np.int64)
+    pos = 0
+    for j in range(b):
+        kk = min(k[j], n + j)
+        best_d = np.full(kk, np.inf)
+        best_i = np.full(kk, -1, dtype=np.int64)
+        for c in range(n + j):
+            if c < n:
+                dr = old_pts[c, 0] - new_pts[j, 0]
+                dc = old_pts[c, 1] - new_pts[j, 1]
+                cand = old_idx[c]
+            else:
+                dr = new_pts[c - n, 0] - new_pts[j, 0]
+                dc = new_pts[c - n, 1] - new_pts[j, 1]
+                cand = new_idx[c - n]
+            if cand == new_idx[j]:
+                continue
+            d = dr * dr + dc * dc
+            if kk == 0 or d >= best_d[kk - 1]:
+                continue
+            m = kk - 1
+            while m > 0 and best_d[m - 1] > d:
+                best_d[m] = best_d[m - 1]
+                best_i[m] = best_i[m - 1]
+                m -= 1
+            best_d[m] = d
+            best_i[m] = cand
+        for m in range(kk):
+            if best_i[m] >= 0:
+                out[pos, 0] = new_idx[j]
+                out[pos, 1] = best_i[m]
+                pos += 1
+    return out[:pos]
