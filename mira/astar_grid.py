@@ -13,56 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from mira.heap import CLOSED, pop, push_or_decrease, reconstruct
+
 SQRT2 = math.sqrt(2.0)
 
 _DR = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
 _DC = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
-
-
-@njit(cache=True, nogil=True)
-def _better(f: np.ndarray, g: np.ndarray, order: np.ndarray, a: int, b: int) -> bool:
-    """Heap order: lower f, then higher g, then earlier push."""
-    if f[a] != f[b]:
-        return f[a] < f[b]
-    if g[a] != g[b]:
-        return g[a] > g[b]
-    return order[a] < order[b]
-
-
-@njit(cache=True, nogil=True)
-def _sift_up(heap, pos, f, g, order, k):
-    node = heap[k]
-    while k > 0:
-        parent = (k - 1) >> 1
-        pnode = heap[parent]
-        if _better(f, g, order, node, pnode):
-            heap[k] = pnode
-            pos[pnode] = k
-            k = parent
-        else:
-            break
-    heap[k] = node
-    pos[node] = k
-
-
-@njit(cache=True, nogil=True)
-def _sift_down(heap, pos, f, g, order, k, size):
-    node = heap[k]
-    while True:
-        child = 2 * k + 1
-        if child >= size:
-            break
-        if child + 1 < size and _better(f, g, order, heap[child + 1], heap[child]):
-            child += 1
-        cnode = heap[child]
-        if _better(f, g, order, cnode, node):
-            heap[k] = cnode
-            pos[cnode] = k
-            k = child
-        else:
-            break
-    heap[k] = node
-    pos[node] = k
 
 
 @njit(cache=True, nogil=True)
@@ -87,7 +43,7 @@ def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[
     if not free[sr, sc] or not free[gr, gc]:
         return empty, 0
     # Only g and pos need initialising: f, order and parent are written before being read.
-    # pos: -1 = never opened, -2 = closed, >= 0 = index in the heap.
+    # pos: OPEN_NEVER (-1), CLOSED (-2) or the index in the heap.
     g = np.full(n, np.inf)
     f = np.empty(n)
     order = np.empty(n, dtype=np.int64)
@@ -109,13 +65,7 @@ def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[
     expansions = 0
     found = False
     while size > 0:
-        cur = heap[0]
-        size -= 1
-        if size > 0:
-            heap[0] = heap[size]
-            pos[heap[0]] = 0
-            _sift_down(heap, pos, f, g, order, 0, size)
-        pos[cur] = -2
+        cur, size = pop(heap, pos, f, g, order, size)
         expansions += 1
         if cur == goal:
             found = True
@@ -134,7 +84,7 @@ def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[
             else:
                 step = 1.0
             nb = nr * w_ + nc
-            if pos[nb] == -2:
+            if pos[nb] == CLOSED:
                 continue
             cand = g[cur] + step
             if cand < g[nb]:
@@ -143,26 +93,13 @@ def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[
                 parent[nb] = cur
                 order[nb] = counter
                 counter += 1
-                if pos[nb] < 0:
-                    heap[size] = nb
-                    pos[nb] = size
-                    size += 1
-                _sift_up(heap, pos, f, g, order, pos[nb])
+                size = push_or_decrease(heap, pos, f, g, order, nb, size)
     if not found:
         return empty, expansions
-    length = 0
-    node = goal
-    while node != -1:
-        length += 1
-        node = parent[node]
-    out = np.empty((length, 2), dtype=np.int64)
-    node = goal
-    k = length - 1
-    while node != -1:
-        out[k, 0] = node // w_
-        out[k, 1] = node - (node // w_) * w_
-        node = parent[node]
-        k -= 1
+    nodes = reconstruct(parent, goal)
+    out = np.empty((len(nodes), 2), dtype=np.int64)
+    out[:, 0] = nodes // w_
+    out[:, 1] = nodes % w_
     return out, expansions
 
 

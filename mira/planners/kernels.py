@@ -11,10 +11,14 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def nearest_distance(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
-    """Euclidean distance from each point (K, 2) to its nearest node (n, 2); inf if n = 0."""
+def nearest(points: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance to and index of the nearest node (n, 2) for each point (K, 2).
+
+    Ties keep the first node; with no nodes the distance is inf and the index -1.
+    """
     k = points.shape[0]
-    out = np.full(k, np.inf)
+    dist = np.full(k, np.inf)
+    idx = np.full(k, -1, dtype=np.int64)
     for i in range(k):
         best = np.inf
         for j in range(nodes.shape[0]):
@@ -23,8 +27,21 @@ def nearest_distance(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
             d = dr * dr + dc * dc
             if d < best:
                 best = d
-        out[i] = np.sqrt(best)
-    return out
+                idx[i] = j
+        dist[i] = np.sqrt(best)
+    return dist, idx
+
+
+@njit(cache=True, nogil=True)
+def nearest_distance(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Euclidean distance from each point (K, 2) to its nearest node (n, 2); inf if n = 0."""
+    return nearest(points, nodes)[0]
+
+
+@njit(cache=True, nogil=True)
+def nearest_index(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Index of the nearest node (n, 2) to each point (K, 2) (first on ties); -1 if n = 0."""
+    return nearest(points, nodes)[1]
 
 
 @njit(cache=True, nogil=True)
@@ -194,23 +211,6 @@ def project_arc(guide: np.ndarray, cum: np.ndarray, points: np.ndarray) -> np.nd
                 best_arc = cum[s] + t * np.sqrt(len2)
         run = max(run, best_arc)
         out[i] = run
-    return out
-
-
-@njit(cache=True, nogil=True)
-def nearest_index(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
-    """Index of the nearest node (n, 2) to each point (K, 2) (first on ties); -1 if n = 0."""
-    k = points.shape[0]
-    out = np.full(k, -1, dtype=np.int64)
-    for i in range(k):
-        best = np.inf
-        for j in range(nodes.shape[0]):
-            dr = points[i, 0] - nodes[j, 0]
-            dc = points[i, 1] - nodes[j, 1]
-            d = dr * dr + dc * dc
-            if d < best:
-                best = d
-                out[i] = j
     return out
 
 

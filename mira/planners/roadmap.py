@@ -15,9 +15,9 @@ import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
 
-from mira.astar_grid import _sift_down, _sift_up
 from mira.geometry import pairs_free
 from mira.grid.occupancy import OccupancyGrid
+from mira.heap import CLOSED, pop, push_or_decrease, reconstruct
 from mira.planners.kernels import component_labels, incremental_knn_pairs
 
 _KEY = np.int64(1) << 32
@@ -50,20 +50,14 @@ def graph_astar(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
     expansions = 0
     found = False
     while size > 0:
-        cur = heap[0]
-        size -= 1
-        if size > 0:
-            heap[0] = heap[size]
-            pos[heap[0]] = 0
-            _sift_down(heap, pos, f, g, order, 0, size)
-        pos[cur] = -2
+        cur, size = pop(heap, pos, f, g, order, size)
         expansions += 1
         if cur == t:
             found = True
             break
         for e in range(indptr[cur], indptr[cur + 1]):
             nb = indices[e]
-            if pos[nb] == -2:
+            if pos[nb] == CLOSED:
                 continue
             cand = g[cur] + weights[e]
             if cand < g[nb]:
@@ -72,26 +66,10 @@ def graph_astar(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
                 parent[nb] = cur
                 order[nb] = counter
                 counter += 1
-                if pos[nb] < 0:
-                    heap[size] = nb
-                    pos[nb] = size
-                    size += 1
-                _sift_up(heap, pos, f, g, order, pos[nb])
+                size = push_or_decrease(heap, pos, f, g, order, nb, size)
     if not found:
         return np.empty(0, dtype=np.int64), np.inf, expansions
-    length = 0
-    node = t
-    while node != -1:
-        length += 1
-        node = parent[node]
-    out = np.empty(length, dtype=np.int64)
-    node = t
-    k = length - 1
-    while node != -1:
-        out[k] = node
-        node = parent[node]
-        k -= 1
-    return out, g[t], expansions
+    return reconstruct(parent, t), g[t], expansions
 
 
 @dataclass(frozen=True)
