@@ -232,11 +232,18 @@ def plan(
         title = (f"{grid.name}: {algorithm} ({'validated' if ev.validated else ev.result.status}"
                  f", length {ev.path_length:.1f})")
         plot_map(grid, plot, poses=pose_arr, legs=[leg.waypoints for leg in ev.result.legs],
-                 title=title, roadmap=ev.result.artifacts)
+                 title=title, roadmap=_roadmap_of(ev.result))
     if as_json:
         _print_json(doc)
     else:
         typer.echo(_plan_text(doc))
+
+
+def _roadmap_of(result):
+    """The final roadmap of a roadmap planner's run, for --plot (None for other planners)."""
+    from mira.planners.roadmap import RoadmapView
+
+    return result.artifacts if isinstance(result.artifacts, RoadmapView) else None
 
 
 def _closure_updates(map_path: Path, grid, items: list[str], n_legs: int, algorithm: str):

@@ -142,7 +142,10 @@ def evaluate_mission(
     With `updates` (closures between legs, for planners that accept them) each leg is
     validated and referenced on the map as it was when that leg was planned.
     """
-    planner = get_spec(algorithm).factory(profile)
+    spec = get_spec(algorithm)
+    planner = spec.factory(profile)
+    if not spec.honours_ceiling:
+        node_ceiling = None  # ceiling-exempt planners record no ceiling
     poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
     budget = Budget(node_ceiling=node_ceiling)
     # A cache-free view of the map: every run pays for its own clearance and component maps

@@ -1,28 +1,34 @@
-"""Compile (or load from numba's cache) every jitted kernel before anything is timed."""
+"""Compile (or load from numba's cache) every jitted kernel before anything is timed.
+
+numba compiles a function on its first call for each argument type, so the first run of a
+planner in a process would otherwise include that cost in its wall time. Workers and
+`mira plan` call `warm_up()` once before timing anything.
+"""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
-from mira.astar_grid import astar_search
 from mira.geometry import greedy_shortcut, pairs_free, segments_free, supercover_cells
+from mira.grid.occupancy import OccupancyGrid
 from mira.planners import kernels as K
-from mira.planners.roadmap import graph_astar
+from mira.planners.base import Budget, MapUpdate
+
+_done = False
 
 
-def warm_up() -> None:
-    """Call each compiled kernel once on a tiny grid so later timings exclude JIT/cache load."""
+def _kernels() -> None:
     free = np.ones((4, 4), dtype=np.bool_)
     free.setflags(write=False)  # grids are read-only; numba types them apart from writable ones
     seg = np.array([[0, 0, 3, 3]], dtype=np.int64)
     segments_free(free, seg)
     pairs_free(free, seg[:, :2].copy(), np.array([[0, 0]], dtype=np.int64))
     supercover_cells(0, 0, 3, 2)
-    path, _ = astar_search(free, 0, 0, 3, 3)
-    greedy_shortcut(free, path)
+    greedy_shortcut(free, np.array([[0, 0], [1, 1], [2, 2]], dtype=np.int64))
     coords = np.array([[0.0, 0.0], [1.0, 1.0]])
-    K.nearest_distance(coords, coords)
-    K.nearest_index(coords, coords)
+    K.nearest(coords, coords)
     K.polyline_distance(coords, coords)
     K.component_labels(2, np.array([[0, 1]], dtype=np.int64))
     cum = K.cumulative_arc(coords)
@@ -33,5 +39,36 @@ def warm_up() -> None:
     K.snap_cells(free, clearance, coords)
     ids = np.array([0, 1], dtype=np.int64)
     K.incremental_knn_pairs(coords, ids, coords, ids + 2, ids + 1)
-    graph_astar(np.array([0, 1, 2], dtype=np.int64), np.array([1, 0], dtype=np.int64),
-                np.array([1.0, 1.0]), coords, 0, 1)
+
+
+def _planners() -> None:
+    """One tiny mission per registered planner, through a wall with a gap (so roadmap
+    planners also refine and repair)."""
+    from mira.planners.registry import REGISTRY
+
+    free = np.ones((16, 20), dtype=bool)
+    free[:, 10] = False
+    free[6:10, 10] = True
+    grid = OccupancyGrid(free, name="warm-up")
+    poses = np.array([[2, 2], [13, 17], [2, 17]], dtype=np.int64)
+    closure = MapUpdate(1, np.array([[9, 10]], dtype=np.int64), "warm-up")
+    for spec in REGISTRY.values():
+        for profile in spec.profiles:
+            planner = spec.factory(profile)
+            rng = np.random.default_rng(0)
+            deadline = time.perf_counter() + 5.0
+            if hasattr(planner, "repair"):
+                planner.plan_mission(OccupancyGrid(free), poses, rng, Budget(12), deadline,
+                                     updates=[closure])
+            else:
+                planner.plan_mission(grid, poses, rng, Budget(12), deadline)
+
+
+def warm_up() -> None:
+    """Call every compiled kernel and every planner once, so later timings exclude JIT."""
+    global _done
+    if _done:
+        return
+    _kernels()
+    _planners()
+    _done = True

@@ -170,7 +170,8 @@ def test_generate_bad_family_or_param_exits_2(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("alg", ["astar", "prm", "prm-star", "prm-rebuild", "mira-prm",
-                                 "uniform-prm", "feedback-only", "loo-inspection"])
+                                 "uniform-prm", "feedback-only", "loo-inspection", "iapf", "rrt",
+                                 "rrt-star", "mmd-rrt"])
 def test_every_planner_runs_through_mira_plan(tmp_path, capsys, alg):
     map_path = MOVINGAI / "room" / "room-32-32-4.map"
     png = tmp_path / "p.png"
@@ -178,7 +179,8 @@ def test_every_planner_runs_through_mira_plan(tmp_path, capsys, alg):
                         "--ceiling", "60", "--seed", "3", "--json", "--plot", png], capsys)
     doc = json.loads(out)
     assert code == 0 and doc["algorithm"] == alg
-    assert doc["nodes_resident_max"] <= 60
+    if doc["node_ceiling"] is not None:
+        assert doc["node_ceiling"] == 60 and doc["nodes_resident_max"] <= 60
     assert doc["validated"] == doc["success"]
     assert png.exists()
 

@@ -8,9 +8,11 @@ from dataclasses import dataclass
 from mira.errors import InputError
 from mira.planners.astar import AStarPlanner
 from mira.planners.base import Planner
+from mira.planners.iapf import IAPFPlanner
 from mira.planners.mira_prm.config import VARIANTS
 from mira.planners.mira_prm.planner import MiraPRMPlanner
 from mira.planners.prm import PRMPlanner, PRMRebuildPlanner
+from mira.planners.rrt import MMDRRTPlanner, RRTPlanner, RRTStarParams, RRTStarPlanner
 
 DEFAULT_PROFILE = "default"
 
@@ -22,6 +24,9 @@ class PlannerSpec:
     name: str
     description: str
     profiles: dict[str, Callable[[], Planner]]
+    honours_ceiling: bool = False
+    """True for the roadmap planners a resident-node ceiling binds (PRM family, MIRA-PRM);
+    the others are ceiling-exempt and record no ceiling."""
 
     @property
     def profile(self) -> str:
@@ -52,13 +57,25 @@ _SPECS: list[PlannerSpec] = [
     PlannerSpec("astar", "Grid A*, 8-connected, octile heuristic, no corner cutting (the "
                 "reference).", {DEFAULT_PROFILE: AStarPlanner}),
     PlannerSpec("prm", "PRM: uniform samples, k = 10 nearest, one persistent roadmap per "
-                "mission.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm", k=10)}),
+                "mission.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm", k=10)}, True),
     PlannerSpec("prm-star", "PRM*: uniform samples, k = ceil(e (1 + 1/2) ln n) nearest, "
-                "persistent.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm-star", k=None)}),
+                "persistent.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm-star", k=None)},
+                True),
     PlannerSpec("prm-rebuild", "PRM-Rebuild: a fresh uniform k = 10 PRM for every leg (no "
                 "reuse).", {DEFAULT_PROFILE: lambda: PRMRebuildPlanner(name="prm-rebuild",
-                                                                        k=10)}),
-    *[PlannerSpec(v.name, v.description, _mira_profiles(v.name, v.config)) for v in VARIANTS],
+                                                                        k=10)}, True),
+    PlannerSpec("rrt", "RRT: a goal-biased tree per leg (eta 6, p_goal 0.10, <= 5000 "
+                "iterations).", {DEFAULT_PROFILE: RRTPlanner}),
+    PlannerSpec("rrt-star", "RRT*: parent choice and rewiring in a shrinking radius, anytime "
+                "(8000 iterations per leg).",
+                {DEFAULT_PROFILE: RRTStarPlanner,
+                 "n2000": lambda: RRTStarPlanner(RRTStarParams(n_iter=2000))}),
+    PlannerSpec("mmd-rrt", "MMD-RRT: multi-mode sampling with obstacle-density-adaptive steps "
+                "(2D adaptation).", {DEFAULT_PROFILE: MMDRRTPlanner}),
+    PlannerSpec("iapf", "IAPF: potential field with tangent-target local-minimum escape and "
+                "adaptive steps (2D adaptation).", {DEFAULT_PROFILE: IAPFPlanner}),
+    *[PlannerSpec(v.name, v.description, _mira_profiles(v.name, v.config), True)
+      for v in VARIANTS],
 ]
 
 REGISTRY: dict[str, PlannerSpec] = {spec.name: spec for spec in _SPECS}
