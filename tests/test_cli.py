@@ -171,7 +171,7 @@ def test_generate_bad_family_or_param_exits_2(tmp_path, capsys):
 
 @pytest.mark.parametrize("alg", ["astar", "prm", "prm-star", "prm-rebuild", "mira-prm",
                                  "uniform-prm", "feedback-only", "loo-inspection", "iapf", "rrt",
-                                 "rrt-star", "mmd-rrt"])
+                                 "rrt-star", "mmd-rrt", "hg-prm", "le-hg-prm"])
 def test_every_planner_runs_through_mira_plan(tmp_path, capsys, alg):
     map_path = MOVINGAI / "room" / "room-32-32-4.map"
     png = tmp_path / "p.png"

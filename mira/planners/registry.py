@@ -8,7 +8,9 @@ from dataclasses import dataclass
 from mira.errors import InputError
 from mira.planners.astar import AStarPlanner
 from mira.planners.base import Planner
+from mira.planners.hg_prm import HGPRMPlanner
 from mira.planners.iapf import IAPFPlanner
+from mira.planners.le_hg_prm import LE_HG_PRM_PROFILES, LEHGPRMPlanner
 from mira.planners.mira_prm.config import VARIANTS
 from mira.planners.mira_prm.planner import MiraPRMPlanner
 from mira.planners.prm import PRMPlanner, PRMRebuildPlanner
@@ -64,6 +66,13 @@ _SPECS: list[PlannerSpec] = [
     PlannerSpec("prm-rebuild", "PRM-Rebuild: a fresh uniform k = 10 PRM for every leg (no "
                 "reuse).", {DEFAULT_PROFILE: lambda: PRMRebuildPlanner(name="prm-rebuild",
                                                                         k=10)}, True),
+    PlannerSpec("hg-prm", "HG-PRM: per-query heuristic-guided sampling layers, dynamic k and "
+                "dynamic-weight A* (2D adaptation; ceiling-exempt).",
+                {DEFAULT_PROFILE: HGPRMPlanner}),
+    PlannerSpec("le-hg-prm", "LE-HG-PRM: HG-PRM plus door/junction/aisle structure nodes and "
+                "edges, rebuilt per query (2D adaptation; ceiling-exempt).",
+                {name: (lambda n=name: LEHGPRMPlanner.for_profile(n))
+                 for name in LE_HG_PRM_PROFILES}),
     PlannerSpec("rrt", "RRT: a goal-biased tree per leg (eta 6, p_goal 0.10, <= 5000 "
                 "iterations).", {DEFAULT_PROFILE: RRTPlanner}),
     PlannerSpec("rrt-star", "RRT*: parent choice and rewiring in a shrinking radius, anytime "

@@ -1,0 +1,588 @@
+"""HG-PRM: a per-query heuristic-guided roadmap (a 2D adaptation; comparators.md section 6).
+
+For every leg (s, t) a fresh graph is built and discarded: heuristic-excess layered sampling,
+dynamic per-node k with heuristic-aware candidate ranking, a dynamic-weighted graph A*, up to
+R_hg retry rounds that widen the corridor and add nodes, then the common greedy shortcut.
+LE-HG-PRM (`mira.planners.le_hg_prm`) reuses this leg pipeline with structure seeds.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from mira.geometry import pairs_free, polyline_length
+from mira.grid.occupancy import OccupancyGrid
+from mira.heap import CLOSED, pop, push_or_decrease, reconstruct
+from mira.planners.base import (
+    REASON_DEADLINE,
+    REASON_NO_PATH,
+    Budget,
+    Counters,
+    LegResult,
+    MissionResult,
+    TimeBreakdown,
+    failed_leg,
+    mission_status,
+    past,
+)
+from mira.planners.roadmap import RoadmapView
+from mira.planners.shortcut import shortcut_path
+
+_KEY = np.int64(1) << 32
+
+
+@dataclass(frozen=True)
+class HGPRMParams:
+    """HG-PRM settings (spec section 13 defaults; the [DC] values of the 2D adaptation)."""
+
+    n_hg: int = 300
+    """Layered samples per query (besides s and t)."""
+    beta: float = 4.0
+    """Heuristic-layer sharpness: P(x) ~ exp(-beta e(x)); halved every retry round."""
+    layers: tuple[float, float, float] = (0.5, 0.2, 0.3)
+    """Fractions of the heuristic, boundary (C <= boundary_clearance) and uniform layers."""
+    boundary_clearance: float = 2.0
+    """Clearance at or below which a free cell belongs to the boundary layer."""
+    k_b: int = 8
+    """Base neighbour count of the dynamic k(x)."""
+    k_min: int = 3
+    """Smallest per-node k."""
+    k_max: int = 12
+    """Largest per-node k."""
+    rank_h: float = 0.5
+    """Candidate ranking: dist(a, b) + rank_h |h(a) - h(b)|, h = Manhattan distance to t."""
+    eps_w: float = 0.5
+    """Dynamic weight: w(x) = 1 + eps_w hE(x) / hE(s)."""
+    r_hg: int = 3
+    """Retry rounds at most."""
+    n_add: int = 100
+    """Nodes added per retry round."""
+
+
+HG_PRM_PROFILES: dict[str, HGPRMParams] = {"default": HGPRMParams()}
+
+
+# ------------------------------------------------------------------ heuristic and sampling
+def manhattan(cells: np.ndarray, goal: tuple[int, int]) -> np.ndarray:
+    """Manhattan distance M(x, goal) of each cell (k, 2)."""
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    return np.abs(cells[:, 0] - goal[0]) + np.abs(cells[:, 1] - goal[1])
+
+
+def heuristic_excess(cells: np.ndarray, s: tuple[int, int], t: tuple[int, int]) -> np.ndarray:
+    """e(x) = (M(s,x) + M(x,t) - M(s,t)) / max(M(s,t), 1): 0 on the s-t Manhattan box."""
+    m_st = abs(s[0] - t[0]) + abs(s[1] - t[1])
+    return (manhattan(cells, s) + manhattan(cells, t) - m_st) / float(max(m_st, 1))
+
+
+@dataclass
+class LegContext:
+    """Per-query maps over the free cells: coordinates, e(x), h(x) = M(x, t), taken mask."""
+
+    grid: OccupancyGrid
+    s: tuple[int, int]
+    t: tuple[int, int]
+    flat: np.ndarray
+    cells: np.ndarray
+    e: np.ndarray
+    boundary: np.ndarray
+    taken: np.ndarray
+
+    @staticmethod
+    def build(grid: OccupancyGrid, s: tuple[int, int], t: tuple[int, int],
+              boundary_clearance: float) -> LegContext:
+        """Compute e(x) and the boundary layer for one query; s and t start as taken."""
+        flat = np.flatnonzero(grid.free.ravel())
+        cells = np.column_stack(np.divmod(flat, grid.width)).astype(np.int64)
+        e = heuristic_excess(cells, s, t)
+        boundary = grid.clearance.ravel()[flat] <= boundary_clearance
+        ctx = LegContext(grid, s, t, flat, cells, e, boundary, np.zeros(len(flat), dtype=bool))
+        ctx.mark(np.array([s, t], dtype=np.int64))
+        return ctx
+
+    def free_index(self, cells: np.ndarray) -> np.ndarray:
+        """Index into the free-cell arrays of each (free) cell."""
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        return np.searchsorted(self.flat, cells[:, 0] * self.grid.width + cells[:, 1])
+
+    def mark(self, cells: np.ndarray) -> None:
+        """Mark cells as nodes already (sampling is without replacement)."""
+        self.taken[self.free_index(cells)] = True
+
+
+def pick(rng: np.random.Generator, available: np.ndarray, count: int,
+         log_w: np.ndarray | None = None) -> np.ndarray:
+    """`count` free-cell indices among `available`, without replacement, P ~ exp(log_w).
+
+    Efraimidis-Spirakis keys in log space (log Exp(1) - log w, smallest first); uniform when
+    `log_w` is None. One rng draw per available cell.
+    """
+    pool = np.flatnonzero(available)
+    count = min(int(count), len(pool))
+    if count <= 0:
+        return np.empty(0, dtype=np.int64)
+    u = rng.random(len(pool))
+    if log_w is None:
+        key = u
+    else:
+        with np.errstate(divide="ignore"):
+            key = np.log(-np.log1p(-u)) - log_w[pool]
+    if count < len(pool):
+        part = np.argpartition(key, count - 1)[:count]
+        return pool[part[np.argsort(key[part], kind="stable")]]
+    return pool[np.argsort(key, kind="stable")]
+
+
+def layer_counts(count: int, layers: tuple[float, float, float]) -> tuple[int, int, int]:
+    """Round the layer fractions of `count` samples (the uniform layer takes the remainder)."""
+    n1 = int(math.floor(layers[0] * count + 0.5))
+    n2 = int(math.floor(layers[1] * count + 0.5))
+    return n1, n2, max(count - n1 - n2, 0)
+
+
+def layered_sample(ctx: LegContext, count: int, beta: float, layers: tuple[float, float, float],
+                   rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """HG-PRM's three sampling layers without replacement: (cells (k, 2), layer ids 1..3).
+
+    Layer 1 ~ exp(-beta e), layer 2 uniform over the boundary cells, layer 3 uniform over F;
+    a layer that runs out of cells passes its shortfall on to the uniform layer.
+    """
+    n1, n2, n3 = layer_counts(count, layers)
+    l1 = pick(rng, ~ctx.taken, n1, -beta * ctx.e)
+    ctx.taken[l1] = True
+    l2 = pick(rng, ~ctx.taken & ctx.boundary, n2)
+    ctx.taken[l2] = True
+    l3 = pick(rng, ~ctx.taken, n3 + (n1 - len(l1)) + (n2 - len(l2)))
+    ctx.taken[l3] = True
+    idx = np.concatenate([l1, l2, l3])
+    ids = np.repeat(np.array([1, 2, 3], dtype=np.int64), [len(l1), len(l2), len(l3)])
+    return ctx.cells[idx], ids
+
+
+def dynamic_k(e: np.ndarray, p: HGPRMParams) -> np.ndarray:
+    """k(x) = clip(round(k_b (1 + 0.5 (1 - min(e, 1)))), k_min, k_max): more along the corridor."""
+    k = np.floor(p.k_b * (1.0 + 0.5 * (1.0 - np.minimum(e, 1.0))) + 0.5)
+    return np.clip(k, p.k_min, p.k_max).astype(np.int64)
+
+
+# ------------------------------------------------------------------ the per-query graph
+@njit(cache=True, nogil=True)
+def weighted_graph_astar(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
+                         coords: np.ndarray, s: int, t: int,
+                         eps_w: float) -> tuple[np.ndarray, float, int]:
+    """Dynamic-weighted A*: f = g + w hE, w = 1 + eps_w hE / hE(s); (path, length, expansions).
+
+    No reopening (the weighted heuristic is inconsistent, as in plain weighted A*). Ties:
+    lower f, then higher g, then first pushed. Empty path when t is unreachable.
+    """
+    n = indptr.shape[0] - 1
+    g = np.full(n, np.inf)
+    f = np.empty(n)
+    order = np.empty(n, dtype=np.int64)
+    parent = np.empty(n, dtype=np.int64)
+    pos = np.full(n, -1, dtype=np.int64)
+    heap = np.empty(n, dtype=np.int64)
+    tr = coords[t, 0]
+    tc = coords[t, 1]
+    h_s = np.sqrt((coords[s, 0] - tr) ** 2 + (coords[s, 1] - tc) ** 2)
+    scale = eps_w / h_s if h_s > 0.0 else 0.0
+    g[s] = 0.0
+    parent[s] = -1
+    f[s] = h_s * (1.0 + scale * h_s)
+    order[s] = 0
+    counter = 1
+    heap[0] = s
+    pos[s] = 0
+    size = 1
+    expansions = 0
+    found = False
+    while size > 0:
+        cur, size = pop(heap, pos, f, g, order, size)
+        expansions += 1
+        if cur == t:
+            found = True
+            break
+        for e in range(indptr[cur], indptr[cur + 1]):
+            nb = indices[e]
+            if pos[nb] == CLOSED:
+                continue
+            cand = g[cur] + weights[e]
+            if cand < g[nb]:
+                g[nb] = cand
+                h = np.sqrt((coords[nb, 0] - tr) ** 2 + (coords[nb, 1] - tc) ** 2)
+                f[nb] = cand + h * (1.0 + scale * h)
+                parent[nb] = cur
+                order[nb] = counter
+                counter += 1
+                size = push_or_decrease(heap, pos, f, g, order, nb, size)
+    if not found:
+        return np.empty(0, dtype=np.int64), np.inf, expansions
+    return reconstruct(parent, t), g[t], expansions
+
+
+@njit(cache=True, nogil=True)
+def ranked_knn_pairs(pts: np.ndarray, h: np.ndarray, sources: np.ndarray, k: np.ndarray,
+                     rank_h: float) -> np.ndarray:
+    """Pairs (source, node) to each source's k[i] lowest-score nodes, score = d + rank_h |dh|.
+
+    Brute force over all nodes (a per-query graph has a few hundred); ties keep the lower
+    node index.
+    """
+    n = pts.shape[0]
+    m = sources.shape[0]
+    total = 0
+    for i in range(m):
+        total += min(k[i], n - 1)
+    out = np.empty((total, 2), dtype=np.int64)
+    pos = 0
+    for i in range(m):
+        a = sources[i]
+        kk = min(k[i], n - 1)
+        if kk <= 0:
+            continue
+        best_s = np.full(kk, np.inf)
+        best_i = np.full(kk, -1, dtype=np.int64)
+        for b in range(n):
+            if b == a:
+                continue
+            dr = pts[b, 0] - pts[a, 0]
+            dc = pts[b, 1] - pts[a, 1]
+            sc = np.sqrt(dr * dr + dc * dc) + rank_h * abs(h[b] - h[a])
+            if sc >= best_s[kk - 1]:
+                continue
+            j = kk - 1
+            while j > 0 and best_s[j - 1] > sc:
+                best_s[j] = best_s[j - 1]
+                best_i[j] = best_i[j - 1]
+                j -= 1
+            best_s[j] = sc
+            best_i[j] = b
+        for j in range(kk):
+            out[pos, 0] = a
+            out[pos, 1] = best_i[j]
+            pos += 1
+    return out[:pos]
+
+
+class LegGraph:
+    """One query's roadmap: node cells, their h = M(., t), edges and counted collision checks."""
+
+    def __init__(self, grid: OccupancyGrid, t: tuple[int, int]) -> None:
+        self.grid = grid
+        self.t = t
+        self.cells = np.empty((0, 2), dtype=np.int64)
+        self.h = np.empty(0, dtype=np.float64)
+        self.edges = np.empty((0, 2), dtype=np.int64)
+        self.tested = np.empty(0, dtype=np.int64)
+        self.collision_checks = 0
+
+    @property
+    def n(self) -> int:
+        """Number of nodes."""
+        return len(self.cells)
+
+    def add(self, cells: np.ndarray) -> np.ndarray:
+        """Append distinct new cells as nodes; returns their indices."""
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        start = self.n
+        self.cells = np.concatenate([self.cells, cells])
+        self.h = np.concatenate([self.h, manhattan(cells, self.t).astype(np.float64)])
+        return np.arange(start, self.n, dtype=np.int64)
+
+    def ranked_pairs(self, sources: np.ndarray, k: np.ndarray, p: HGPRMParams) -> np.ndarray:
+        """Each source's k best other nodes by dist + rank_h |h(a) - h(b)| (exact, ties: index)."""
+        sources = np.asarray(sources, dtype=np.int64).reshape(-1)
+        if len(sources) == 0 or self.n < 2:
+            return np.empty((0, 2), dtype=np.int64)
+        return ranked_knn_pairs(self.cells.astype(np.float64), self.h, sources,
+                                np.ascontiguousarray(k, dtype=np.int64), p.rank_h)
+
+    def try_pairs(self, pairs: np.ndarray) -> int:
+        """Collision-check each untested pair once (counted); free ones become edges."""
+        pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+        lo = np.minimum(pairs[:, 0], pairs[:, 1])
+        hi = np.maximum(pairs[:, 0], pairs[:, 1])
+        keys = np.unique((lo * _KEY + hi)[lo != hi])
+        keys = keys[~np.isin(keys, self.tested, assume_unique=True)]
+        if len(keys) == 0:
+            return 0
+        self.tested = np.concatenate([self.tested, keys])
+        cand = np.column_stack([keys // _KEY, keys % _KEY])
+        ok = pairs_free(self.grid.free, self.cells, cand)
+        self.collision_checks += len(cand)
+        self.edges = np.concatenate([self.edges, cand[ok]])
+        return int(ok.sum())
+
+    def csr(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The undirected graph as CSR arrays (indptr, neighbours, Euclidean weights)."""
+        e = self.edges
+        a = np.concatenate([e[:, 0], e[:, 1]])
+        b = np.concatenate([e[:, 1], e[:, 0]])
+        order = np.argsort(a, kind="stable")
+        a, b = a[order], b[order]
+        d = (self.cells[a] - self.cells[b]).astype(np.float64)
+        indptr = np.zeros(self.n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(a, minlength=self.n), out=indptr[1:])
+        return indptr, b, np.sqrt((d * d).sum(axis=1))
+
+    def search(self, eps_w: float) -> tuple[np.ndarray, float, int]:
+        """Dynamic-weighted A* from node 0 (s) to node 1 (t)."""
+        indptr, indices, weights = self.csr()
+        return weighted_graph_astar(indptr, indices, weights, self.cells.astype(np.float64),
+                                    0, 1, eps_w)
+
+    def view(self, refined_from: int) -> RoadmapView:
+        """Snapshot for figures; nodes from `refined_from` on were added by retries."""
+        return RoadmapView(self.cells.copy(), self.cells[self.edges].copy(),
+                           self.cells[refined_from:].copy(), None)
+
+
+# ------------------------------------------------------------------ one leg
+@dataclass
+class LegSeeds:
+    """Extra nodes (and pairs among them, local indices) a variant puts before the samples."""
+
+    cells: np.ndarray
+    pairs: np.ndarray
+    n_fill: int
+    diagnostics: dict[str, float | int | str | bool] = field(default_factory=dict)
+
+
+SeedFn = Callable[[LegContext], LegSeeds]
+
+
+@dataclass
+class LegOutcome:
+    """One planned leg plus the graph sizes the mission counters need."""
+
+    leg: LegResult
+    nodes_built: int
+    nodes_retry: int
+    retries: int
+    edges: int
+    timed_out: bool
+    view: RoadmapView | None = None
+
+
+class _Interrupted(Exception):
+    """The cooperative deadline passed between two phases of a leg."""
+
+
+def _check(deadline: float) -> None:
+    if past(deadline):
+        raise _Interrupted
+
+
+def _connect(graph: LegGraph, ctx: LegContext, sources: np.ndarray, p: HGPRMParams,
+             extra: np.ndarray | None = None) -> None:
+    """Dynamic kNN for `sources` (and any extra pairs), collision-checked in one batch."""
+    k = dynamic_k(heuristic_excess(graph.cells[sources], ctx.s, ctx.t), p)
+    pairs = graph.ranked_pairs(sources, k, p)
+    if extra is not None and len(extra):
+        pairs = np.concatenate([pairs, extra])
+    graph.try_pairs(pairs)
+
+
+@dataclass
+class _LegRun:
+    """The state of one query while it is planned: its context, graph and retry count."""
+
+    ctx: LegContext
+    graph: LegGraph
+    p: HGPRMParams
+    retries: int = 0
+    built: int = 0
+    diagnostics: dict[str, float | int | str | bool] = field(default_factory=dict)
+
+    def build(self, rng: np.random.Generator, seeds: LegSeeds | None, deadline: float,
+              times: TimeBreakdown) -> None:
+        """s, t, any seed nodes, then the layered samples; all connected in one batch."""
+        t0 = time.perf_counter()
+        graph, ctx = self.graph, self.ctx
+        graph.add(np.array([ctx.s, ctx.t], dtype=np.int64))
+        extra, n_fill = None, self.p.n_hg
+        if seeds is not None:
+            ctx.mark(seeds.cells)
+            extra = seeds.pairs + graph.n
+            graph.add(seeds.cells)
+            n_fill = seeds.n_fill
+            self.diagnostics.update(seeds.diagnostics)
+        graph.add(layered_sample(ctx, n_fill, self.p.beta, self.p.layers, rng)[0])
+        self.built = graph.n
+        t1 = time.perf_counter()
+        times.sampling += t1 - t0
+        _check(deadline)
+        _connect(graph, ctx, np.arange(graph.n), self.p, extra)
+        times.connection += time.perf_counter() - t1
+
+    def search(self, rng: np.random.Generator, deadline: float,
+               times: TimeBreakdown) -> tuple[np.ndarray, float, int]:
+        """Weighted A*, then retry rounds (beta halved, n_add nodes) until a path or R_hg."""
+        beta, expansions = self.p.beta, 0
+        while True:
+            _check(deadline)
+            t0 = time.perf_counter()
+            path, length, exp = self.graph.search(self.p.eps_w)
+            times.queries += time.perf_counter() - t0
+            expansions += int(exp)
+            if len(path) or self.retries >= self.p.r_hg:
+                return path, float(length), expansions
+            _check(deadline)
+            beta *= 0.5
+            self.retry_round(beta, rng, times)
+            self.retries += 1
+
+    def retry_round(self, beta: float, rng: np.random.Generator, times: TimeBreakdown) -> None:
+        """Add n_add nodes by the same layers with a wider corridor; connect only the new ones."""
+        t0 = time.perf_counter()
+        new = self.graph.add(layered_sample(self.ctx, self.p.n_add, beta, self.p.layers, rng)[0])
+        t1 = time.perf_counter()
+        times.sampling += t1 - t0
+        _connect(self.graph, self.ctx, new, self.p)
+        times.connection += time.perf_counter() - t1
+
+    def outcome(self, leg: LegResult, timed_out: bool) -> LegOutcome:
+        """The leg with this run's graph sizes."""
+        g = self.graph
+        view = None if timed_out else g.view(self.built)
+        return LegOutcome(leg, self.built, g.n - self.built, self.retries, len(g.edges),
+                          timed_out, view)
+
+    def leg_diagnostics(self) -> dict[str, float | int | str | bool]:
+        """Per-leg diagnostics: graph size, retries, and the variant's own counts."""
+        return {"nodes": self.graph.n, "nodes_initial": self.built, "retries": self.retries,
+                "edges": len(self.graph.edges), **self.diagnostics}
+
+
+def plan_leg(grid: OccupancyGrid, s: tuple[int, int], t: tuple[int, int],
+             rng: np.random.Generator, p: HGPRMParams, deadline: float, times: TimeBreakdown,
+             seed_fn: SeedFn | None = None) -> LegOutcome:
+    """Build, search, retry and shortcut one fresh per-query graph (nothing persists)."""
+    t_start = time.perf_counter()
+    if s == t:
+        leg = LegResult(True, np.array([s], dtype=np.int64), 0.0, raw_length=0.0)
+        return LegOutcome(leg, 0, 0, 0, 0, False)
+    ctx = LegContext.build(grid, s, t, p.boundary_clearance)
+    run = _LegRun(ctx, LegGraph(grid, t), p)
+    try:
+        seeds = seed_fn(ctx) if seed_fn is not None else None
+        times.priors += time.perf_counter() - t_start
+        _check(deadline)
+        run.build(rng, seeds, deadline, times)
+        path, length, expansions = run.search(rng, deadline, times)
+    except _Interrupted:
+        leg = failed_leg(REASON_DEADLINE, time.perf_counter() - t_start, **run.leg_diagnostics())
+        leg.collision_checks = run.graph.collision_checks
+        return run.outcome(leg, timed_out=True)
+    if len(path) == 0:
+        leg = failed_leg(REASON_NO_PATH, 0.0, **run.leg_diagnostics())
+        leg.collision_checks = run.graph.collision_checks
+        leg.search_expansions = expansions
+    else:
+        t0 = time.perf_counter()
+        waypoints, checks = shortcut_path(grid, run.graph.cells[path])
+        times.post += time.perf_counter() - t0
+        leg = LegResult(True, waypoints, polyline_length(waypoints), raw_length=length,
+                        collision_checks=run.graph.collision_checks + checks,
+                        search_expansions=expansions, diagnostics=run.leg_diagnostics())
+    leg.time_s = time.perf_counter() - t_start
+    return run.outcome(leg, timed_out=False)
+
+
+# ------------------------------------------------------------------ the mission loop
+LegFn = Callable[[OccupancyGrid, tuple[int, int], tuple[int, int], np.random.Generator, float,
+                  TimeBreakdown], LegOutcome]
+
+
+def _tally(counters: Counters, out: LegOutcome, first: bool) -> None:
+    """Fold one leg into the mission counters (per-query: nothing carries over)."""
+    if first:
+        counters.nodes_initial = out.nodes_built
+        counters.nodes_added += out.nodes_retry
+        out.leg.nodes_added = out.nodes_retry
+    else:
+        counters.nodes_added += out.nodes_built + out.nodes_retry
+        out.leg.nodes_added = out.nodes_built + out.nodes_retry
+    counters.nodes_resident_max = max(counters.nodes_resident_max,
+                                      out.nodes_built + out.nodes_retry)
+    counters.edges = out.edges
+    counters.collision_checks += out.leg.collision_checks
+    counters.search_expansions += out.leg.search_expansions
+    counters.refine_rounds += out.retries
+
+
+def run_per_query_mission(grid: OccupancyGrid, poses: np.ndarray, rng: np.random.Generator,
+                          budget: Budget, deadline: float, leg_fn: LegFn) -> MissionResult:
+    """Plan every leg on its own fresh graph; the node ceiling is ignored (ceiling-exempt)."""
+    poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
+    counters, times = Counters(), TimeBreakdown()
+    legs: list[LegResult] = []
+    timed_out = False
+    view = None
+    for j in range(len(poses) - 1):
+        if past(deadline):
+            timed_out = True
+            break
+        s, t = tuple(int(v) for v in poses[j]), tuple(int(v) for v in poses[j + 1])
+        out = leg_fn(grid, s, t, rng, deadline, times)
+        _tally(counters, out, first=(j == 0))
+        legs.append(out.leg)
+        view = out.view or view
+        if out.timed_out:
+            timed_out = True
+            break
+    status, reason = mission_status(legs, len(poses) - 1, timed_out)
+    diagnostics = {"ceiling_exempt": True, "per_query_peak_nodes": counters.nodes_resident_max,
+                   "retries": counters.refine_rounds,
+                   "ignored_node_ceiling": -1 if budget.node_ceiling is None
+                   else int(budget.node_ceiling)}
+    return MissionResult(status, reason, legs, counters, times, diagnostics=diagnostics,
+                         artifacts=view)
+
+
+@dataclass
+class HGPRMPlanner:
+    """HG-PRM, a clearly labelled 2D adaptation of the authors' heuristic-guided PRM.
+
+    Source status: the paper's HG-PRM (its ref7) could not be obtained; this follows the
+    public abstract of "A*-PRM" (Wang et al., arXiv:2509.05701) and an unattributed public
+    "A*-PRM" file. Adapted for 2D grids [DC]: the Manhattan heuristic excess e(x) drives a
+    sampling layer exp(-beta e); a boundary layer (C <= 2) and a uniform layer complete the
+    three-layer sampling; k(x) in [3, 12] grows along the corridor and candidates are ranked
+    by dist + 0.5 |h(a) - h(b)|; the search is a Pohl-style dynamic-weighted A*; up to three
+    retry rounds halve beta and add 100 nodes. A fresh graph per query; ceiling-exempt.
+    """
+
+    params: HGPRMParams = field(default_factory=HGPRMParams)
+    profile: str = "default"
+    name: str = "hg-prm"
+
+    @staticmethod
+    def for_profile(profile: str) -> HGPRMPlanner:
+        """The planner for a named profile (only "default")."""
+        return HGPRMPlanner(params=HG_PRM_PROFILES[profile], profile=profile)
+
+    def plan_leg(self, grid: OccupancyGrid, s: tuple[int, int], t: tuple[int, int],
+                 rng: np.random.Generator, deadline: float, times: TimeBreakdown) -> LegOutcome:
+        """One query on its own heuristic-guided graph."""
+        return plan_leg(grid, s, t, rng, self.params, deadline, times)
+
+    def plan_mission(self, grid: OccupancyGrid, poses: np.ndarray, rng: np.random.Generator,
+                     budget: Budget, deadline: float) -> MissionResult:
+        """Plan every leg on a fresh per-query graph (the ceiling does not apply)."""
+        return run_per_query_mission(grid, poses, rng, budget, deadline, self.plan_leg)
+
+
+def warm_up() -> None:
+    """Compile (or load) this module's numba kernel before anything is timed."""
+    coords = np.array([[0.0, 0.0], [1.0, 1.0]])
+    weighted_graph_astar(np.array([0, 1, 2], dtype=np.int64), np.array([1, 0], dtype=np.int64),
+                         np.array([1.0, 1.0]), coords, 0, 1, 0.5)
+    ranked_knn_pairs(coords, np.array([2.0, 0.0]), np.array([0, 1], dtype=np.int64),
+                     np.array([1, 1], dtype=np.int64), 0.5)
