@@ -136,6 +136,7 @@ def evaluate_mission(
     deadline_s: float = DEADLINE_S,
     profile: str | None = None,
     updates: Sequence[MapUpdate] = (),
+    overrides: dict | None = None,
 ) -> Evaluation:
     """Plan `poses` with `algorithm` under the deadline, then validate and reference (untimed).
 
@@ -143,7 +144,7 @@ def evaluate_mission(
     validated and referenced on the map as it was when that leg was planned.
     """
     spec = get_spec(algorithm)
-    planner = spec.factory(profile)
+    planner = spec.factory(profile, overrides)
     if not spec.honours_ceiling:
         node_ceiling = None  # ceiling-exempt planners record no ceiling
     poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)

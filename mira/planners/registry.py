@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -35,8 +36,8 @@ class PlannerSpec:
         """The default profile's name (the first one listed)."""
         return next(iter(self.profiles))
 
-    def factory(self, profile: str | None = None) -> Planner:
-        """A fresh planner for `profile` (default: the first)."""
+    def factory(self, profile: str | None = None, overrides: dict | None = None) -> Planner:
+        """A fresh planner for `profile` (default: the first), with parameter overrides."""
         profile = profile or self.profile
         try:
             make = self.profiles[profile]
@@ -45,7 +46,39 @@ class PlannerSpec:
                              f"(choose from: {', '.join(self.profiles)})") from None
         planner = make()
         planner.profile = profile
+        if overrides:
+            apply_overrides(planner, overrides, self.name)
         return planner
+
+
+def _replace_path(obj: object, path: list[str], value: object, where: str) -> object:
+    """dataclasses.replace along a dotted path ("priors.eps"); InputError for unknown names."""
+    name = path[0]
+    if not dataclasses.is_dataclass(obj) or name not in {f.name for f in
+                                                          dataclasses.fields(obj)}:
+        raise InputError(f"{where}: unknown parameter '{name}'")
+    if len(path) > 1:
+        value = _replace_path(getattr(obj, name), path[1:], value, where)
+    elif isinstance(getattr(obj, name), tuple) and isinstance(value, list):
+        value = tuple(value)
+    return dataclasses.replace(obj, **{name: value})
+
+
+def apply_overrides(planner: Planner, overrides: dict, algorithm: str) -> None:
+    """Set parameters on a fresh planner: MIRA's `cfg`, a tree/field planner's `params`, or a
+    dataclass planner's own fields (PRM's `n_nodes`, `k`). Dotted keys reach nested configs."""
+    for key, value in sorted(overrides.items()):
+        where = f"algorithm '{algorithm}' override '{key}'"
+        path = key.split(".")
+        for attr in ("cfg", "params"):
+            if hasattr(planner, attr) and dataclasses.is_dataclass(getattr(planner, attr)):
+                setattr(planner, attr, _replace_path(getattr(planner, attr), path, value, where))
+                break
+        else:
+            if not dataclasses.is_dataclass(planner) or len(path) != 1 or not hasattr(planner,
+                                                                                      key):
+                raise InputError(f"{where}: unknown parameter '{key}'")
+            setattr(planner, key, value)
 
 
 def _mira_profiles(name: str, config) -> dict[str, Callable[[], Planner]]:
@@ -110,6 +143,7 @@ def supports_updates(name: str) -> bool:
     return isinstance(get_spec(name).factory(), MiraPRMPlanner)
 
 
-def make_planner(name: str, profile: str | None = None) -> Planner:
-    """A fresh planner instance for `name` (and profile)."""
-    return get_spec(name).factory(profile)
+def make_planner(name: str, profile: str | None = None,
+                 overrides: dict | None = None) -> Planner:
+    """A fresh planner instance for `name` (and profile, and parameter overrides)."""
+    return get_spec(name).factory(profile, overrides)
