@@ -167,6 +167,27 @@ def missions_generate(
         typer.echo(format_poses(mission.poses))
 
 
+ExpArg = Annotated[str, typer.Argument(
+    help="Experiment name (exp1 ... exp9, smoke, ...) or a path to its YAML.",
+    show_default=False)]
+ExperimentsDirOpt = Annotated[Path, typer.Option(
+    "--experiments-dir", help="Folder of experiment definitions.")]
+ManifestsDirOpt = Annotated[Path, typer.Option(
+    "--manifests-dir", help="Folder of frozen manifests.")]
+ResultsDirOpt = Annotated[Path, typer.Option("--results-dir", help="Folder of run results.")]
+
+
+@app.command("list")
+def list_cmd(experiments_dir: ExperimentsDirOpt = Path("experiments")) -> None:
+    """List the experiment definitions with their run-key and record counts."""
+    from mira.experiments import list_experiments
+
+    rows = list_experiments(experiments_dir)
+    typer.echo(f"{'experiment':14s} {'run keys':>9s} {'records':>9s}  title")
+    for name, title, keys, records in rows:
+        typer.echo(f"{name:14s} {keys:9,d} {records:9,d}  {title}")
+
+
 @app.command("algorithms")
 def algorithms() -> None:
     """List every registered planner with a one-line description."""

@@ -1,0 +1,1 @@
+"""Analysis of campaign records: seed aggregation, pairing, bootstrap CIs and paired tests."""
