@@ -18,7 +18,8 @@ test: install
 	$(BIN)/python -m pytest
 
 run: install
-	$(BIN)/python -m mira.demo --out results/demo
+	$(BIN)/mira run exp9
+	$(BIN)/mira validate exp9
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py

@@ -1,0 +1,27 @@
+# MIRA frozen manifest, written by `mira freeze`. Do not edit: `mira validate`
+# detects any change (manifest_sha256 is the SHA-256 of the text above its line).
+format: 1
+experiment: smoke
+generator_version: '1'
+mira_version: 0.1.0
+protocol:
+  deadline_s: 60.0
+  par_factor: 2.0
+  seeds_per_unit: 5
+  resamples: 200
+counts:
+  maps: 4
+  missions: 8
+  run_keys: 64
+  expected_records: 64
+summary:
+  conditions: [core]
+  algorithms: [le-hg-prm, mira-prm, prm, prm-star]
+  profiles: [default, frozen]
+  node_ceilings: [120, null]
+  seeds: [0, 1]
+files:
+  maps.parquet: 2a6e3c3602df66133337b16e7e6b9c6f06a768aacc0d5f4f418bceb1db258a94
+  missions.parquet: 2144cb8b1f62847ec231b8078d3da641612532eeda7fe7216dc7b3664233437a
+  runs.parquet: 83db75f8260357ba200d42f2a7d4ca303cf29bf02d12441accfb312eebce198a
+manifest_sha256: 73f7b54b9646993f3856c9152dc8b5460165c55298ace557770db96f2e0e75a9

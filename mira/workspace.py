@@ -1,0 +1,86 @@
+"""Where a campaign lives on disk and the steps that tie definitions, manifests and results.
+
+experiments/<exp>.yaml  ->  manifests/<exp>/ (frozen)  ->  results/<exp>/records/part-*.parquet
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from mira.experiments import experiment_path, load_design
+from mira.manifest import (
+    ERROR,
+    MANIFEST_FILE,
+    Manifest,
+    Problem,
+    check_manifest,
+    freeze,
+    load_manifest,
+)
+
+EXPERIMENTS_DIR = Path("experiments")
+MANIFESTS_DIR = Path("manifests")
+RESULTS_DIR = Path("results")
+
+
+def manifest_dir(experiment: str, manifests_dir: Path = MANIFESTS_DIR) -> Path:
+    """The manifest folder of an experiment (by its definition's name)."""
+    return Path(manifests_dir) / Path(experiment).stem
+
+
+def freeze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
+                      manifests_dir: Path = MANIFESTS_DIR) -> Path:
+    """Expand a definition and freeze it into manifests/<exp>/ (deterministic)."""
+    path = experiment_path(experiment, experiments_dir)
+    design = load_design(str(path), experiments_dir)
+    return freeze(design, manifest_dir(design.experiment, manifests_dir), source_dir=path.parent)
+
+
+def ensure_manifest(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
+                    manifests_dir: Path = MANIFESTS_DIR) -> Manifest:
+    """Load the frozen manifest, freezing it first when it does not exist yet."""
+    path = experiment_path(experiment, experiments_dir)
+    directory = manifest_dir(path.stem, manifests_dir)
+    if not (directory / MANIFEST_FILE).exists():
+        freeze_experiment(str(path), experiments_dir, manifests_dir)
+    return load_manifest(directory)
+
+
+@dataclass
+class Validation:
+    """What `mira validate` found: manifest and results problems, errors and warnings."""
+
+    manifest_problems: list[Problem] = field(default_factory=list)
+    result_problems: list[str] = field(default_factory=list)
+    results_checked: bool = False
+
+    @property
+    def errors(self) -> list[str]:
+        """Every error-level finding as a message."""
+        return ([p.message for p in self.manifest_problems if p.severity == ERROR]
+                + list(self.result_problems))
+
+    @property
+    def warnings(self) -> list[str]:
+        """Warnings (they do not fail validation)."""
+        return [p.message for p in self.manifest_problems if p.severity != ERROR]
+
+
+def validate_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
+                        manifests_dir: Path = MANIFESTS_DIR,
+                        results_dir: Path = RESULTS_DIR) -> Validation:
+    """Check the frozen manifest against its definition, then the results when there are any."""
+    from mira.records import records_dir
+    from mira.runner import check_results
+
+    path = experiment_path(experiment, experiments_dir)
+    design = load_design(str(path), experiments_dir)
+    directory = manifest_dir(design.experiment, manifests_dir)
+    out = Validation(manifest_problems=check_manifest(directory, design))
+    if any(p.severity == ERROR for p in out.manifest_problems):
+        return out
+    if records_dir(Path(results_dir), design.experiment).exists():
+        out.results_checked = True
+        out.result_problems = check_results(load_manifest(directory), Path(results_dir))
+    return out

@@ -1,0 +1,171 @@
+"""The record schema, its builders, the atomic part writer and the reader."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from mira.campaign import RunSpec
+from mira.evaluate import evaluate_mission
+from mira.grid.families import generate_map
+from mira.grid.missions import generate_mission
+from mira.provenance import git_state, provenance
+from mira.records import (
+    FIELDS,
+    LEG_NOT_PLANNED,
+    PROVENANCE_FIELDS,
+    SCHEMA,
+    RunInfo,
+    content_fields,
+    dumps,
+    error_record,
+    part_files,
+    read_frame,
+    read_records,
+    record_from_evaluation,
+    records_dir,
+    strip_event_times,
+    utc_now,
+    write_part,
+)
+
+RUN = RunSpec("exp-t", "cond", "rooms-0", "m0", "prm", "default", 3, 60)
+VOCABULARY = """run_key experiment condition map_id family mission_id pattern n_targets
+algorithm profile seed node_ceiling overrides status failure_reason validated wall_time_s
+par2_s path_length reference_length ref_ratio legs_completed nodes_initial nodes_added
+nodes_resident_max edges collision_checks search_expansions refine_rounds t_priors
+t_sampling t_connection t_queries t_refinement t_post collision_cells out_of_bounds_cells
+invalid_segments goal_mismatches min_clearance peak_mem_mb waypoints leg_success
+leg_length leg_reference_length leg_nodes_added leg_time_s events"""
+INFO = RunInfo(family="rooms", pattern="random", n_targets=3, n_legs=3)
+
+
+def _prov() -> dict:
+    return {**provenance(), "started_at": utc_now()}
+
+
+@pytest.fixture(scope="module")
+def evaluation():
+    grid = generate_map("rooms", 0).grid
+    poses = generate_mission(grid, "random", 3, 0).poses
+    return evaluate_mission(grid, poses, "prm", RUN.rng(), seed=RUN.seed, node_ceiling=60)
+
+
+def test_schema_has_the_record_vocabulary() -> None:
+    wanted = set(VOCABULARY.split())
+    assert wanted | set(PROVENANCE_FIELDS) <= set(FIELDS)
+    assert SCHEMA.field("waypoints").type == pa.list_(pa.list_(pa.list_(pa.int32())))
+    assert SCHEMA.field("node_ceiling").nullable
+    assert not SCHEMA.field("run_key").nullable
+
+
+def test_record_roundtrip(tmp_path: Path, evaluation) -> None:
+    rec = record_from_evaluation(RUN, INFO, evaluation, par_factor=3.0, peak_mem_mb=1.5,
+                                 provenance=_prov())
+    assert set(rec) == set(FIELDS)
+    assert rec["run_key"] == RUN.run_key and rec["validated"]
+    assert rec["par2_s"] == rec["wall_time_s"]
+    assert len(rec["waypoints"]) == len(rec["leg_success"]) == 3
+    write_part([rec], tmp_path / "part-000001.parquet")
+    back = read_records(tmp_path).to_pylist()[0]
+    for k in content_fields():
+        assert back[k] == rec[k], k
+    assert back["started_at"] == rec["started_at"]
+    assert back["waypoints"][0][0] == list(evaluation.poses[0])
+
+
+def test_par2_uses_the_manifest_factor(evaluation) -> None:
+    failed = dict(vars(evaluation))
+    failed["deadline_s"] = 1e-9  # the run now misses the deadline
+    ev = type(evaluation)(**failed)
+    rec = record_from_evaluation(RUN, INFO, ev, par_factor=3.0, peak_mem_mb=None,
+                                 provenance=_prov())
+    assert not rec["validated"] and rec["par2_s"] == pytest.approx(3e-9)
+
+
+def test_error_record(tmp_path: Path) -> None:
+    rec = error_record(RUN, INFO, "ValueError: boom", node_ceiling=60, deadline_s=60.0,
+                       par_factor=2.0, provenance=_prov())
+    assert rec["status"] == "error" and rec["failure_reason"] == "ValueError: boom"
+    assert rec["validated"] is False and rec["par2_s"] == 120.0
+    assert rec["leg_failure_reason"] == [LEG_NOT_PLANNED] * 3
+    path = tmp_path / "part-000001.parquet"
+    write_part([rec], path)
+    back = pq.read_table(path).to_pylist()[0]
+    assert back["wall_time_s"] is None and back["events"] == "[]"
+
+
+def test_nan_and_inf_become_null(tmp_path: Path) -> None:
+    rec = error_record(RUN, INFO, "x", node_ceiling=None, deadline_s=60.0, par_factor=2.0,
+                       provenance=_prov())
+    rec.update(ref_ratio=math.nan, reference_length=math.inf, leg_length=[1.0, math.nan, None],
+               min_clearance=float("-inf"))
+    write_part([rec], tmp_path / "part-000001.parquet")
+    back = read_records(tmp_path).to_pylist()[0]
+    assert back["ref_ratio"] is None and back["reference_length"] is None
+    assert back["min_clearance"] is None and back["leg_length"] == [1.0, None, None]
+    assert back["node_ceiling"] is None
+
+
+def test_writer_refuses_bad_records_and_leaves_nothing(tmp_path: Path) -> None:
+    good = error_record(RUN, INFO, "x", node_ceiling=None, deadline_s=60.0, par_factor=2.0,
+                        provenance=_prov())
+    for bad in ({**good, "par2_s": math.nan}, {**good, "run_key": None},
+                {**good, "status": "weird"}, {**good, "extra": 1}):
+        with pytest.raises(ValueError):
+            write_part([bad], tmp_path / "part-000001.parquet")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_write_is_atomic_on_failure(tmp_path: Path) -> None:
+    rec = error_record(RUN, INFO, "x", node_ceiling=None, deadline_s=60.0, par_factor=2.0,
+                       provenance=_prov())
+    target = tmp_path / "part-000001.parquet"
+    write_part([rec], target)
+    before = target.read_bytes()
+    with pytest.raises(ValueError):
+        write_part([rec, {**rec, "status": None}], target)
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]
+
+
+def test_read_many_parts_and_old_files(tmp_path: Path) -> None:
+    assert read_records(tmp_path / "nothing").num_rows == 0
+    assert read_records(tmp_path / "nothing").schema.names == list(FIELDS)
+    recs = [error_record(RunSpec("e", "c", "m", "q", "prm", "default", s), INFO, "x",
+                         node_ceiling=None, deadline_s=60.0, par_factor=2.0,
+                         provenance=_prov()) for s in range(5)]
+    write_part(recs[:2], tmp_path / "part-000001.parquet")
+    write_part(recs[2:], tmp_path / "part-000002.parquet")
+    # an older part without a column (e.g. written before `diagnostics` existed)
+    old = pq.read_table(tmp_path / "part-000002.parquet").drop_columns(["diagnostics"])
+    pq.write_table(old, tmp_path / "part-000003.parquet")
+    (tmp_path / ".part-000004.parquet.abc.tmp").write_bytes(b"torn")
+    assert [p.name for p in part_files(tmp_path)] == [f"part-00000{i}.parquet" for i in (1, 2, 3)]
+    table = read_records(tmp_path)
+    assert table.num_rows == 8 and table.schema.equals(SCHEMA)
+    assert table.column("diagnostics").null_count == 3
+    frame = read_frame(tmp_path, ["run_key", "seed"])
+    assert list(frame.columns) == ["run_key", "seed"] and len(frame) == 8
+    with pytest.raises(ValueError):
+        read_records(tmp_path, ["nope"])
+
+
+def test_json_columns_and_helpers() -> None:
+    text = dumps([{"b": np.float64(np.nan), "a": np.int64(2), "event_time_s": 0.5,
+                   "arr": np.array([1, 2])}])
+    assert text == '[{"a":2,"arr":[1,2],"b":null,"event_time_s":0.5}]'
+    assert strip_event_times(text) == '[{"a":2,"arr":[1,2],"b":null}]'
+    assert records_dir("res", "exp1") == Path("res/exp1/records")
+
+
+def test_provenance_cached_and_git_guarded(tmp_path: Path) -> None:
+    p = provenance()
+    assert p == provenance() and p["worker_pid"] > 0 and p["python_version"]
+    assert "started_at" not in p
+    assert git_state(tmp_path) == (None, None)  # not a checkout
