@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,9 +27,30 @@ class ReferenceLeg:
         return math.isfinite(self.grid_length)
 
 
+_CACHE: OrderedDict[tuple[str, bytes], list[ReferenceLeg]] = OrderedDict()
+_CACHE_SIZE = 4096
+
+
 def reference_legs(grid: OccupancyGrid, poses: np.ndarray) -> list[ReferenceLeg]:
-    """Reference lengths of every leg of a mission (inf where a leg is unreachable)."""
-    poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
+    """Reference lengths of every leg of a mission (inf where a leg is unreachable).
+
+    Deterministic in (grid content, poses), so results are cached per process: a campaign
+    runs each mission under many algorithms and seeds.
+    """
+    poses = np.ascontiguousarray(np.asarray(poses, dtype=np.int64).reshape(-1, 2))
+    key = (grid.digest(), poses.tobytes())
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return list(hit)
+    legs = _reference_legs(grid, poses)
+    _CACHE[key] = legs
+    if len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return list(legs)
+
+
+def _reference_legs(grid: OccupancyGrid, poses: np.ndarray) -> list[ReferenceLeg]:
     out: list[ReferenceLeg] = []
     for a, b in zip(poses[:-1], poses[1:], strict=True):
         res = astar(grid.free, tuple(a), tuple(b))

@@ -111,6 +111,10 @@ class OccupancyGrid:
 
     def digest(self) -> str:
         """SHA-256 of the shape and cells: identifies the grid's content, not its file."""
+        return self._digest
+
+    @cached_property
+    def _digest(self) -> str:
         h = hashlib.sha256()
         h.update(f"{self.height}x{self.width}:".encode())
         h.update(np.packbits(self.free, axis=None).tobytes())
