@@ -90,7 +90,7 @@ def test_development_total_matches_paper(designs):
 
 @pytest.mark.parametrize("name", SMOKE)
 def test_smoke_designs_are_small(designs, name):
-    assert 1 <= len(designs[name].runs) <= 96
+    assert 0 < len(designs[name].runs) <= 96
 
 
 def test_smoke_is_exp9_in_miniature(designs):

@@ -99,7 +99,7 @@ def test_rooms_every_shared_wall_has_one_or_two_doors_of_width_4_to_6(seed: int)
                 walls.append(free[rs[i + 1]:rs[i + 1] + 2, cols].all(axis=0))
             for line in walls:
                 runs = _runs(line)
-                assert 1 <= len(runs) <= 2 and all(4 <= r <= 6 for r in runs)
+                assert 0 < len(runs) <= 2 and all(4 <= r <= 6 for r in runs)
                 assert not line[:DOOR_CORNER].any() and not line[-DOOR_CORNER:].any()
 
 
