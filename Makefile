@@ -20,6 +20,7 @@ test: install
 run: install
 	$(BIN)/mira run exp9
 	$(BIN)/mira validate exp9
+	$(BIN)/mira analyze exp9
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py

@@ -267,6 +267,30 @@ def run_cmd(
                f"{summary.records_dir}")
 
 
+@app.command("analyze")
+def analyze_cmd(
+    experiment: ExpArg,
+    resamples: Annotated[int | None, typer.Option(
+        help="Bootstrap resamples (default: the manifest's protocol).")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the bootstrap and Monte-Carlo draws.")] = 0,
+    allow_incomplete: Annotated[bool, typer.Option(
+        "--allow-incomplete", help="Analyse even when records are missing (tables say so).")
+    ] = False,
+    experiments_dir: ExperimentsDirOpt = Path("experiments"),
+    manifests_dir: ManifestsDirOpt = Path("manifests"),
+    results_dir: ResultsDirOpt = Path("results"),
+) -> None:
+    """Tables and figures of an experiment's records (results/EXP/tables, figures)."""
+    from mira.workspace import analyze_experiment
+
+    if resamples is not None and resamples < 100:
+        raise InputError(f"--resamples {resamples}: use at least 100")
+    result = analyze_experiment(experiment, experiments_dir, manifests_dir, results_dir,
+                                resamples=resamples, seed=seed,
+                                allow_incomplete=allow_incomplete)
+    typer.echo(result.text())
+
+
 @maps_app.command("export")
 def maps_export(
     experiment: ExpArg,

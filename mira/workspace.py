@@ -84,3 +84,33 @@ def validate_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR
         out.results_checked = True
         out.result_problems = check_results(load_manifest(directory), Path(results_dir))
     return out
+
+
+def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
+                       manifests_dir: Path = MANIFESTS_DIR, results_dir: Path = RESULTS_DIR, *,
+                       resamples: int | None = None, seed: int = 0,
+                       allow_incomplete: bool = False):
+    """Analyse the records of a frozen experiment into results/<exp>/{tables,figures}.
+
+    Refuses (InputError) when `mira validate` would report problems, unless
+    `allow_incomplete`, in which case missing records are allowed and every table says so.
+    """
+    from mira.analysis.analyze import analyze
+    from mira.errors import InputError
+    from mira.records import read_frame, records_dir
+
+    path = experiment_path(experiment, experiments_dir)
+    directory = manifest_dir(path.stem, manifests_dir)
+    manifest = load_manifest(directory)
+    rdir = records_dir(Path(results_dir), manifest.experiment)
+    if not rdir.exists():
+        raise InputError(f"no records for {manifest.experiment} in {rdir}: run "
+                         f"`mira run {manifest.experiment}` first")
+    v = validate_experiment(str(path), experiments_dir, manifests_dir, results_dir)
+    blocking = [m for m in v.errors if not (allow_incomplete and "missing" in m)]
+    if blocking:
+        raise InputError(f"{manifest.experiment}: `mira validate` finds {len(blocking)} "
+                         f"problem(s), e.g. {blocking[0]}")
+    return analyze(manifest.experiment, read_frame(rdir), manifest.protocol,
+                   Path(results_dir) / manifest.experiment, resamples=resamples, seed=seed,
+                   allow_incomplete=allow_incomplete, expected_keys=manifest.runs)

@@ -1,0 +1,131 @@
+"""Entry point of `mira analyze`: check the records against the expected keys, dispatch on the
+experiment, write the tables (``<out>/tables/*.md|csv|tex``) and figures (``<out>/figures``)."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from mira.analysis import stats as S
+from mira.analysis.exp7 import analyze_exp7
+from mira.analysis.exp9 import Settings, analyze_exp9
+from mira.analysis.tables import RecordCounter, Table, to_text, write_table
+from mira.errors import InputError
+from mira.protocol import DEADLINE_S, PAR_FACTOR
+
+Analysis = Callable[[pd.DataFrame, Settings, Path], tuple[list[Table], list[Path]]]
+
+ANALYSES: dict[str, Analysis] = {"exp9": analyze_exp9, "smoke": analyze_exp9,
+                                 "exp7": analyze_exp7}
+"""Experiment name -> its analysis (the smoke manifest is a miniature Exp.9)."""
+
+
+@dataclass(frozen=True)
+class AnalysisResult:
+    """What an analysis produced: its tables, the files written and the record counts."""
+
+    experiment: str
+    out_dir: Path
+    tables: tuple[Table, ...]
+    table_files: tuple[Path, ...]
+    figures: tuple[Path, ...]
+    records_used: int
+    records_expected: int | None
+    records_missing: int
+
+    @property
+    def files(self) -> tuple[Path, ...]:
+        """Every file written (tables, then figures)."""
+        return self.table_files + self.figures
+
+    def text(self) -> str:
+        """All tables as terminal text, then the figure paths."""
+        parts = [to_text(t) for t in self.tables]
+        parts.append("figures:\n" + "".join(f"  {p}\n" for p in self.figures))
+        return "\n".join(parts)
+
+
+def _spec_row(key: Any) -> dict:
+    """One expected key as a row: a RunSpec's fields with its run_key, or a bare run key."""
+    if isinstance(key, str):
+        return {"run_key": key}
+    if dataclasses.is_dataclass(key) and hasattr(key, "run_key"):
+        return {**dataclasses.asdict(key), "run_key": key.run_key}
+    raise TypeError(f"an expected key must be a run key or a RunSpec, not {type(key).__name__}")
+
+
+def expected_frame(expected_keys: Iterable[Any] | None) -> pd.DataFrame | None:
+    """The expected keys as a frame (one row per distinct run key), or None."""
+    if expected_keys is None:
+        return None
+    frame = pd.DataFrame([_spec_row(k) for k in expected_keys])
+    if frame.empty:
+        return pd.DataFrame({"run_key": pd.Series([], dtype=str)})
+    return frame.drop_duplicates("run_key").reset_index(drop=True)
+
+
+def count_present(records: pd.DataFrame, expected: pd.DataFrame) -> int:
+    """Expected run keys present among the records (by run_key when the records have it)."""
+    if "run_key" in records.columns:
+        return int(expected["run_key"].isin(set(records["run_key"])).sum())
+    return min(len(records), len(expected))
+
+
+def record_counter(experiment: str, records: pd.DataFrame, expected_keys: Iterable[Any] | None,
+                   allow_incomplete: bool) -> RecordCounter:
+    """The counter for the table notes; InputError when records are missing and not allowed."""
+    expected = expected_frame(expected_keys)
+    if expected is None:
+        return RecordCounter()
+    present = count_present(records, expected)
+    missing = len(expected) - present
+    if missing and not allow_incomplete:
+        raise InputError(f"{experiment}: {present} of {len(expected)} expected records are "
+                         f"present ({missing} missing); finish the campaign or pass "
+                         "--allow-incomplete to analyse what there is")
+    return RecordCounter(expected, present)
+
+
+def _settings(protocol: Any, resamples: int | None, seed: int,
+              counter: RecordCounter) -> Settings:
+    """Analysis settings from the manifest protocol (None: the paper's defaults)."""
+    default_b = getattr(protocol, "resamples", None) or S.N_CLUSTER_BOOTSTRAP
+    b = int(resamples if resamples is not None else default_b)
+    if b < 1:
+        raise InputError(f"resamples must be a positive integer, got {b}")
+    return Settings(deadline_s=float(getattr(protocol, "deadline_s", DEADLINE_S)),
+                    par_factor=float(getattr(protocol, "par_factor", PAR_FACTOR)),
+                    protocol_k=getattr(protocol, "seeds_per_unit", None), resamples=b,
+                    seed=int(seed), counter=counter)
+
+
+def analyze(experiment: str, records: pd.DataFrame, protocol: Any = None,
+            out_dir: str | Path = "analysis", resamples: int | None = None, seed: int = 0,
+            allow_incomplete: bool = False,
+            expected_keys: Iterable[Any] | None = None) -> AnalysisResult:
+    """Analyse one experiment's records into ``out_dir``; InputError for what cannot be done.
+
+    ``protocol``: the manifest's (deadline_s, par_factor, seeds_per_unit, resamples);
+    ``resamples`` overrides its bootstrap count; ``expected_keys``: the manifest's RunSpecs or
+    run keys (tables then state records used vs expected).
+    """
+    analysis = ANALYSES.get(experiment)
+    if analysis is None:
+        raise InputError(f"analysis of {experiment} is not implemented yet")
+    if records.empty:
+        raise InputError(f"{experiment}: no records to analyse")
+    counter = record_counter(experiment, records, expected_keys, allow_incomplete)
+    settings = _settings(protocol, resamples, seed, counter)
+    out = Path(out_dir)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    tables, figs = analysis(records, settings, out / "figures")
+    files = [p for t in tables for p in write_table(t, out / "tables")]
+    expected = None if counter.expected is None else len(counter.expected)
+    missing = 0 if expected is None else expected - counter.present
+    return AnalysisResult(experiment, out, tuple(tables), tuple(files), tuple(figs),
+                          len(records), expected, missing)

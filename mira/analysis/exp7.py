@@ -1,0 +1,129 @@
+"""Exp.7 (cross-family comparison) analysis: Table S1, the paper comparison, time vs ratio.
+
+Definitions: spec experiments.md sections 2-3 and 5 ("Development"). Per algorithm over the
+units (map-mission pairs): seed-level success over units x seeds (a missing seed counts as a
+failure), robust success (all seeds validated), mean planning time (per-unit mean over the
+validated seeds, then the mean over units with one) and mean A*-reference ratio over the units
+whose seeds all validated, with the number of such units (the paper's "32/90" for IAPF).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from mira.analysis import figures, paper
+from mira.analysis import stats as S
+from mira.analysis.exp9 import Settings, check_columns, ordered
+from mira.analysis.tables import Coverage, Table
+
+REQUIRED = ("family", "map_id", "mission_id", "algorithm", "seed", "validated", "wall_time_s",
+            "ref_ratio")
+
+FAMILIES = ("regular", "cross-zone", "bottleneck")
+"""Exp.7 map families, in the paper's order."""
+
+COLUMNS = ["algorithm", "runs", "success_pct", "robust_pct", "time_s", "ratio", "ratio_units",
+           "units"]
+
+
+def algorithm_order(frame: pd.DataFrame) -> list[str]:
+    """Algorithms of the frame in Table S1 order (unknown ones last, sorted)."""
+    return ordered(frame["algorithm"], paper.EXP7_TABLE_S1)
+
+
+def per_unit(frame: pd.DataFrame, settings: Settings) -> pd.DataFrame:
+    """Per unit and algorithm: seeds, successes, robust, mean time and complete-seed ratio."""
+    robust = S.robust_success(frame, protocol_k=settings.protocol_k)
+    time = S.unit_mean(frame, "wall_time_s", validated_only=True)
+    ratio = S.unit_mean(frame, "ref_ratio", validated_only=True)
+    keys = [c for c in time.columns if c not in ("wall_time_s", "n_finite", "n_seeds")]
+    out = robust.table.merge(time[[*keys, "wall_time_s"]], on=keys)
+    out = out.merge(ratio[[*keys, "ref_ratio", "n_finite"]], on=keys)
+    out.loc[out["n_finite"] < robust.k, "ref_ratio"] = np.nan
+    out["k"] = robust.k
+    return out
+
+
+def summary(units: pd.DataFrame) -> pd.DataFrame:
+    """Table S1 numbers per algorithm from the per-unit frame."""
+    rows = []
+    for alg, g in units.groupby("algorithm", sort=False):
+        ratio = g["ref_ratio"].dropna()
+        rows.append({"algorithm": alg, "runs": int(g["n_seeds"].sum()),
+                     "success_pct": 100 * g["n_success"].sum() / (len(g) * int(g["k"].iloc[0])),
+                     "robust_pct": 100 * g["robust"].mean(),
+                     "time_s": g["wall_time_s"].mean(),
+                     "ratio": ratio.mean() if len(ratio) else np.nan,
+                     "ratio_units": len(ratio), "units": len(g)})
+    return pd.DataFrame(rows, columns=COLUMNS)
+
+
+def _in_order(frame: pd.DataFrame, order: list[str]) -> pd.DataFrame:
+    """Rows sorted by ``order`` of the algorithm column."""
+    rank = {a: i for i, a in enumerate(order)}
+    return frame.sort_values("algorithm", key=lambda s: s.map(rank), kind="stable")
+
+
+def table_s1(frame: pd.DataFrame, units: pd.DataFrame, coverage: Coverage) -> Table:
+    """Per algorithm: success %, robust %, mean time (validated), mean ratio with its units."""
+    summ = _in_order(summary(units), algorithm_order(frame)).reset_index(drop=True)
+    k = int(units["k"].iloc[0])
+    notes = [coverage.note(),
+             f"success: validated runs of units x {k} seeds; robust: all {k} seeds validated",
+             "time_s: per-unit mean wall time of the validated seeds, averaged over units "
+             "with at least one",
+             "ratio: mean A*-reference ratio over the units whose seeds all validated "
+             "(ratio_units of units)"]
+    notes += [f"{paper.label(r.algorithm)}: path-quality summary available for "
+              f"{r.ratio_units}/{r.units} units"
+              for r in summ.itertuples() if r.ratio_units < r.units]
+    summ["algorithm"] = summ["algorithm"].map(paper.label)
+    formats = {"success_pct": ".2f", "robust_pct": ".2f", "time_s": ".5f", "ratio": ".5f"}
+    return Table("tableS1_cross_family", "Cross-family comparison under configured settings",
+                 summ, tuple(notes), formats)
+
+
+def paper_table(units: pd.DataFrame, coverage: Coverage) -> Table:
+    """Table S1 of the paper beside ours (difference = ours - paper)."""
+    ours = summary(units).set_index("algorithm")
+    rows = []
+    for alg, ref in paper.EXP7_TABLE_S1.items():
+        got = ours.loc[alg] if alg in ours.index else pd.Series(dtype=float)
+        for item, col, value in (("success %", "success_pct", ref.success_pct),
+                                 ("robust %", "robust_pct", ref.robust_pct),
+                                 ("time s", "time_s", ref.time_s), ("ratio", "ratio", ref.ratio),
+                                 ("ratio units", "ratio_units", ref.ratio_units)):
+            mine = float(got.get(col, np.nan))
+            rows.append({"item": item, "algorithm": paper.label(alg), "paper": float(value),
+                         "ours": mine, "difference": mine - float(value)})
+    notes = (coverage.note(), "paper: spec experiments.md section 3 (the paper's Table S1, "
+                              f"{paper.EXP7_UNITS} units); difference = ours - paper")
+    return Table("paper_vs_ours", "Exp.7 Table S1: paper vs this rerun", pd.DataFrame(rows),
+                 notes, {"paper": ".5g", "ours": ".5g", "difference": ".4g"})
+
+
+def family_points(frame: pd.DataFrame, units: pd.DataFrame) -> pd.DataFrame:
+    """Per family and algorithm: mean time and mean ratio (the figure's points)."""
+    parts = []
+    for fam in ordered(units["family"].astype(str), FAMILIES):
+        summ = summary(units[units["family"] == fam]).assign(family=fam)
+        parts.append(_in_order(summ, algorithm_order(frame)))
+    points = pd.concat(parts, ignore_index=True)
+    points["algorithm"] = points["algorithm"].map(paper.label)
+    return points[["family", "algorithm", "time_s", "ratio"]]
+
+
+def analyze_exp7(records: pd.DataFrame, settings: Settings,
+                 figures_dir: Path) -> tuple[list[Table], list[Path]]:
+    """Table S1, its paper comparison, and the time-vs-ratio figure."""
+    check_columns(records, REQUIRED)
+    units = per_unit(records, settings)
+    cover = settings.counter.coverage(records)
+    tables = [table_s1(records, units, cover), paper_table(units, cover)]
+    path = figures_dir / "time_vs_ratio.png"
+    figures.time_vs_ratio(family_points(records, units), path,
+                          "Exp.7 mean planning time vs A*-reference ratio, per map family")
+    return tables, [path]
