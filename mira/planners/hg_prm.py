@@ -18,7 +18,6 @@ from numba import njit
 
 from mira.geometry import pairs_free, polyline_length
 from mira.grid.occupancy import OccupancyGrid
-from mira.heap import CLOSED, pop, push_or_decrease, reconstruct
 from mira.planners.base import (
     REASON_DEADLINE,
     REASON_NO_PATH,
@@ -32,6 +31,7 @@ from mira.planners.base import (
     past,
 )
 from mira.planners.roadmap import RoadmapView
+from mira.planners.roadmap import graph_astar as weighted_graph_astar
 from mira.planners.shortcut import shortcut_path
 
 _KEY = np.int64(1) << 32
@@ -172,60 +172,6 @@ def dynamic_k(e: np.ndarray, p: HGPRMParams) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ the per-query graph
-@njit(cache=True, nogil=True)
-def weighted_graph_astar(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
-                         coords: np.ndarray, s: int, t: int,
-                         eps_w: float) -> tuple[np.ndarray, float, int]:
-    """Dynamic-weighted A*: f = g + w hE, w = 1 + eps_w hE / hE(s); (path, length, expansions).
-
-    No reopening (the weighted heuristic is inconsistent, as in plain weighted A*). Ties:
-    lower f, then higher g, then first pushed. Empty path when t is unreachable.
-    """
-    n = indptr.shape[0] - 1
-    g = np.full(n, np.inf)
-    f = np.empty(n)
-    order = np.empty(n, dtype=np.int64)
-    parent = np.empty(n, dtype=np.int64)
-    pos = np.full(n, -1, dtype=np.int64)
-    heap = np.empty(n, dtype=np.int64)
-    tr = coords[t, 0]
-    tc = coords[t, 1]
-    h_s = np.sqrt((coords[s, 0] - tr) ** 2 + (coords[s, 1] - tc) ** 2)
-    scale = eps_w / h_s if h_s > 0.0 else 0.0
-    g[s] = 0.0
-    parent[s] = -1
-    f[s] = h_s * (1.0 + scale * h_s)
-    order[s] = 0
-    counter = 1
-    heap[0] = s
-    pos[s] = 0
-    size = 1
-    expansions = 0
-    found = False
-    while size > 0:
-        cur, size = pop(heap, pos, f, g, order, size)
-        expansions += 1
-        if cur == t:
-            found = True
-            break
-        for e in range(indptr[cur], indptr[cur + 1]):
-            nb = indices[e]
-            if pos[nb] == CLOSED:
-                continue
-            cand = g[cur] + weights[e]
-            if cand < g[nb]:
-                g[nb] = cand
-                h = np.sqrt((coords[nb, 0] - tr) ** 2 + (coords[nb, 1] - tc) ** 2)
-                f[nb] = cand + h * (1.0 + scale * h)
-                parent[nb] = cur
-                order[nb] = counter
-                counter += 1
-                size = push_or_decrease(heap, pos, f, g, order, nb, size)
-    if not found:
-        return np.empty(0, dtype=np.int64), np.inf, expansions
-    return reconstruct(parent, t), g[t], expansions
-
-
 @njit(cache=True, nogil=True)
 def ranked_knn_pairs(pts: np.ndarray, h: np.ndarray, sources: np.ndarray, k: np.ndarray,
                      rank_h: float) -> np.ndarray:

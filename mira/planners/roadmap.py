@@ -25,10 +25,13 @@ _KEY = np.int64(1) << 32
 
 @njit(cache=True, nogil=True)
 def graph_astar(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
-                coords: np.ndarray, s: int, t: int) -> tuple[np.ndarray, float, int]:
-    """A* on a CSR graph with the Euclidean heuristic: (node path, length, expansions).
+                coords: np.ndarray, s: int, t: int,
+                eps_w: float = 0.0) -> tuple[np.ndarray, float, int]:
+    """A* on a CSR graph with the Euclidean heuristic hE: (node path, length, expansions).
 
-    Ties: lower f, then higher g, then first pushed. Empty path when t is unreachable.
+    With eps_w > 0 it is HG-PRM's dynamic-weighted A*: f = g + w hE, w = 1 + eps_w hE / hE(s)
+    (no reopening: that heuristic is inconsistent, as in plain weighted A*). eps_w = 0 is plain,
+    optimal A*. Ties: lower f, then higher g, then first pushed. Empty path when unreachable.
     """
     n = indptr.shape[0] - 1
     g = np.full(n, np.inf)
@@ -39,9 +42,11 @@ def graph_astar(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
     heap = np.empty(n, dtype=np.int64)
     tr = coords[t, 0]
     tc = coords[t, 1]
+    h_s = np.sqrt((coords[s, 0] - tr) ** 2 + (coords[s, 1] - tc) ** 2)
+    scale = eps_w / h_s if h_s > 0.0 else 0.0
     g[s] = 0.0
     parent[s] = -1
-    f[s] = np.sqrt((coords[s, 0] - tr) ** 2 + (coords[s, 1] - tc) ** 2)
+    f[s] = h_s * (1.0 + scale * h_s)
     order[s] = 0
     counter = 1
     heap[0] = s
@@ -62,7 +67,8 @@ def graph_astar(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
             cand = g[cur] + weights[e]
             if cand < g[nb]:
                 g[nb] = cand
-                f[nb] = cand + np.sqrt((coords[nb, 0] - tr) ** 2 + (coords[nb, 1] - tc) ** 2)
+                h = np.sqrt((coords[nb, 0] - tr) ** 2 + (coords[nb, 1] - tc) ** 2)
+                f[nb] = cand + h * (1.0 + scale * h)
                 parent[nb] = cur
                 order[nb] = counter
                 counter += 1
