@@ -264,8 +264,8 @@ def test_incomplete_records_need_the_flag_and_are_stated(tmp_path):
 
 def test_unknown_experiment_and_empty_records_are_input_errors(tmp_path):
     df, _ = holdout()
-    with pytest.raises(InputError, match="analysis of exp3 is not implemented yet"):
-        analyze("exp3", df, PROTOCOL, tmp_path)
+    with pytest.raises(InputError, match="analysis of my-study is not implemented yet"):
+        analyze("my-study", df, PROTOCOL, tmp_path)
     with pytest.raises(InputError, match="no records"):
         analyze("exp9", df.iloc[:0], PROTOCOL, tmp_path)
     with pytest.raises(InputError, match="condition 'core'"):

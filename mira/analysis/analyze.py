@@ -12,7 +12,14 @@ from typing import Any
 import pandas as pd
 
 from mira.analysis import stats as S
+from mira.analysis.exp1 import analyze_exp1
+from mira.analysis.exp2 import analyze_exp2
+from mira.analysis.exp3 import analyze_exp3
+from mira.analysis.exp4 import analyze_exp4
+from mira.analysis.exp5 import analyze_exp5
+from mira.analysis.exp6 import analyze_exp6
 from mira.analysis.exp7 import analyze_exp7
+from mira.analysis.exp8 import analyze_exp8
 from mira.analysis.exp9 import Settings, analyze_exp9
 from mira.analysis.tables import RecordCounter, Table, to_text, write_table
 from mira.errors import InputError
@@ -21,8 +28,13 @@ from mira.protocol import DEADLINE_S, PAR_FACTOR
 Analysis = Callable[[pd.DataFrame, Settings, Path], tuple[list[Table], list[Path]]]
 
 ANALYSES: dict[str, Analysis] = {"exp9": analyze_exp9, "smoke": analyze_exp9,
-                                 "exp7": analyze_exp7}
-"""Experiment name -> its analysis (the smoke manifest is a miniature Exp.9)."""
+                                 "exp7": analyze_exp7, "exp1": analyze_exp1,
+                                 "exp2": analyze_exp2, "exp3": analyze_exp3,
+                                 "exp4": analyze_exp4, "exp5": analyze_exp5,
+                                 "exp6": analyze_exp6, "exp8": analyze_exp8,
+                                 "smoke-exp2": analyze_exp2, "smoke-exp5": analyze_exp5,
+                                 "smoke-exp8": analyze_exp8}
+"""Experiment name -> its analysis (the smoke manifests are miniature Exp.9, 2, 5 and 8)."""
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import NullFormatter
 
 from mira.analysis import figures, paper_dev
 from mira.analysis import stats as S
@@ -143,7 +144,7 @@ def sort_by(frame: pd.DataFrame, orders: Mapping[str, Sequence[str]]) -> pd.Data
 
 def level_number(label: str) -> float:
     """The numeric level at the end of a condition label (``targets-4`` -> 4.0), else NaN."""
-    hit = re.search(r"(-?\d+(?:\.\d+)?)\s*$", str(label))
+    hit = re.search(r"(\d+(?:\.\d+)?)\s*$", str(label))
     return float(hit.group(1)) if hit else float("nan")
 
 
@@ -383,10 +384,19 @@ def _line_panel(ax: plt.Axes, panel: LinePanel) -> None:
         ax.set_xscale("log")
     if panel.logy:
         ax.set_yscale("log")
+    _level_ticks(ax, panel)
     ax.set_title(panel.title, fontsize=10)
     ax.set_xlabel(panel.xlabel)
     ax.set_ylabel(panel.ylabel)
     ax.grid(alpha=0.3, which="both")
+
+
+def _level_ticks(ax: plt.Axes, panel: LinePanel, most: int = 12) -> None:
+    """Ticks at the levels themselves when there are only a few (no minor labels)."""
+    xs = sorted({float(v) for _, x, _ in panel.series for v in x if np.isfinite(v)})
+    if 0 < len(xs) <= most and (not panel.logx or xs[0] > 0):
+        ax.set_xticks(xs, [f"{v:g}" for v in xs])
+        ax.xaxis.set_minor_formatter(NullFormatter())
 
 
 def line_figure(panels: Sequence[LinePanel], out: Path, title: str) -> Path:

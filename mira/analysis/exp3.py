@@ -20,10 +20,17 @@ from mira.analysis import stats as S
 from mira.analysis.exp9 import Settings
 from mira.analysis.tables import Table
 
+RATIO_ANY = D.Measure("ratio_any_seed", "ref_ratio", validated_only=True)
+"""The ratio over the validated seeds of every mission (not only complete-seed missions)."""
+MEASURES = (*D.STANDARD_MEASURES, RATIO_ANY)
 ENDPOINTS = (D.SUCCESS_EP, D.RATIO_EP, D.TIME_EP)
 SUCCESS_BASELINES = ("prm", "prm-star")
 COLUMNS = ["condition", "ceiling", "algorithm", "units", "runs", "successes", "success_pct",
-           "robust_pct", "ratio", "ratio_units", "time_s", "nodes_added", "collision_checks"]
+           "robust_pct", "ratio", "ratio_units", "ratio_any_seed", "time_s", "nodes_added",
+           "collision_checks"]
+RATIO_ANY_NOTE = ("ratio_any_seed: per-mission mean ratio of the validated seeds, averaged over "
+                  "every mission with one (sensitivity: low budgets leave few complete-seed "
+                  "missions)")
 DIFF_COLUMNS = ["condition", "baseline", "n", "mira_mean", "baseline_mean", "diff", "ci_low",
                 "ci_high", "p_wilcoxon", "p_wilcoxon_holm", "p_t_holm"]
 
@@ -65,7 +72,7 @@ def analyze_exp3(records: pd.DataFrame, settings: Settings,
                  figures_dir: Path) -> tuple[list[Table], list[Path]]:
     """Exp.3 summary, pairwise tests, success differences, paper comparison and figure."""
     D.require(records, ("wall_time_s", "ref_ratio"))
-    prep = D.prepare(records, settings, P.EXP3_CONDITIONS, P.EXP3_ALGORITHMS)
+    prep = D.prepare(records, settings, P.EXP3_CONDITIONS, P.EXP3_ALGORITHMS, MEASURES)
     summary = with_ceiling(prep.summary)
     notes = D.design_notes(prep, settings, P.EXP3_CONDITIONS, P.EXP3_ALGORITHMS)
     exempt = [P.label(a) for a in P.EXP3_CEILING_EXEMPT if a in prep.algorithms]
@@ -76,7 +83,8 @@ def analyze_exp3(records: pd.DataFrame, settings: Settings,
     pair_notes = [prep.coverage.note(), *D.pairwise_notes(settings)]
     tables = [
         D.summary_table("exp3_budget", "Resident-node budget: per ceiling x algorithm", summary,
-                        COLUMNS, [*notes, *D.MEASURE_NOTES]),
+                        COLUMNS, [*notes, *D.MEASURE_NOTES, RATIO_ANY_NOTE],
+                        {"ratio_any_seed": ".5f"}),
         D.pairwise_table("exp3_pairwise", "MIRA-PRM vs each baseline: success, ratio, time",
                          pairs, ENDPOINTS, pair_notes),
         success_difference(pairs, [*pair_notes, "rows: the PRM and PRM* contrasts of "

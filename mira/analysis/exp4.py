@@ -18,7 +18,7 @@ from mira.analysis.exp9 import Settings
 from mira.analysis.tables import Table
 
 ENDPOINTS = (D.RATIO_EP,)
-COLUMNS = ["condition", "algorithm", "units", "runs", "success_pct", "robust_pct", "time_s",
+COLUMNS = ["pattern", "algorithm", "units", "runs", "success_pct", "robust_pct", "time_s",
            "ratio", "ratio_units", "nodes_added", "collision_checks"]
 
 
@@ -33,7 +33,7 @@ def analyze_exp4(records: pd.DataFrame, settings: Settings,
     summary = prep.summary.rename(columns={"condition": "pattern"})
     tables = [
         D.summary_table("exp4_patterns", "Target distribution: per pattern x algorithm",
-                        summary, ["pattern", *COLUMNS[1:]], [*notes, *D.MEASURE_NOTES]),
+                        summary, COLUMNS, [*notes, *D.MEASURE_NOTES]),
         D.pairwise_table("exp4_pairwise", "MIRA-PRM vs each baseline: path ratio per pattern",
                          pairs.rename(columns={"condition": "pattern"}), ENDPOINTS,
                          [prep.coverage.note(), *D.pairwise_notes(settings)]),

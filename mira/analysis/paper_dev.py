@@ -167,6 +167,8 @@ EXP3_HEADLINES: tuple[Headline, ...] = (
     at("success %", "prm", "ceiling-400", "success_pct", 99.33),
     at("ratio", "prm", "ceiling-40", "ratio", 1.58888),
     at("ratio", "prm", "ceiling-400", "ratio", 1.08928),
+    at("ratio (validated seeds, any mission)", "prm", "ceiling-40", "ratio_any_seed", 1.58888),
+    at("ratio (validated seeds, any mission)", "prm", "ceiling-400", "ratio_any_seed", 1.08928),
 )
 """Exp.3 (the paper also says PRM is faster than MIRA-PRM at every budget)."""
 
