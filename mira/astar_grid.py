@@ -13,7 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from mira.heap import CLOSED, pop, push_or_decrease, reconstruct
+from mira.heap import CLOSED
+from mira.heap import sift_down as _sift_down
+from mira.heap import sift_up as _sift_up
 
 SQRT2 = math.sqrt(2.0)
 
@@ -43,7 +45,7 @@ def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[
     if not free[sr, sc] or not free[gr, gc]:
         return empty, 0
     # Only g and pos need initialising: f, order and parent are written before being read.
-    # pos: OPEN_NEVER (-1), CLOSED (-2) or the index in the heap.
+    # pos: -1 = never opened, -2 = closed, >= 0 = index in the heap.
     g = np.full(n, np.inf)
     f = np.empty(n)
     order = np.empty(n, dtype=np.int64)
@@ -65,7 +67,13 @@ def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[
     expansions = 0
     found = False
     while size > 0:
-        cur, size = pop(heap, pos, f, g, order, size)
+        cur = heap[0]
+        size -= 1
+        if size > 0:
+            heap[0] = heap[size]
+            pos[heap[0]] = 0
+            _sift_down(heap, pos, f, g, order, 0, size)
+        pos[cur] = CLOSED
         expansions += 1
         if cur == goal:
             found = True
@@ -93,13 +101,26 @@ def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[
                 parent[nb] = cur
                 order[nb] = counter
                 counter += 1
-                size = push_or_decrease(heap, pos, f, g, order, nb, size)
+                if pos[nb] < 0:
+                    heap[size] = nb
+                    pos[nb] = size
+                    size += 1
+                _sift_up(heap, pos, f, g, order, pos[nb])
     if not found:
         return empty, expansions
-    nodes = reconstruct(parent, goal)
-    out = np.empty((len(nodes), 2), dtype=np.int64)
-    out[:, 0] = nodes // w_
-    out[:, 1] = nodes % w_
+    length = 0
+    node = goal
+    while node != -1:
+        length += 1
+        node = parent[node]
+    out = np.empty((length, 2), dtype=np.int64)
+    node = goal
+    k = length - 1
+    while node != -1:
+        out[k, 0] = node // w_
+        out[k, 1] = node - (node // w_) * w_
+        node = parent[node]
+        k -= 1
     return out, expansions
 
 

@@ -63,30 +63,6 @@ def sift_down(heap, pos, f, g, order, k, size):
 
 
 @njit(cache=True, nogil=True)
-def pop(heap, pos, f, g, order, size):
-    """Remove the best node and mark it closed: (node, new size)."""
-    cur = heap[0]
-    size -= 1
-    if size > 0:
-        heap[0] = heap[size]
-        pos[heap[0]] = 0
-        sift_down(heap, pos, f, g, order, 0, size)
-    pos[cur] = CLOSED
-    return cur, size
-
-
-@njit(cache=True, nogil=True)
-def push_or_decrease(heap, pos, f, g, order, node, size):
-    """Insert `node` or move it up after its key decreased: the new size."""
-    if pos[node] < 0:
-        heap[size] = node
-        pos[node] = size
-        size += 1
-    sift_up(heap, pos, f, g, order, pos[node])
-    return size
-
-
-@njit(cache=True, nogil=True)
 def reconstruct(parent: np.ndarray, goal: int) -> np.ndarray:
     """Node path from the root (parent -1) to `goal`."""
     length = 0

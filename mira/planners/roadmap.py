@@ -17,7 +17,7 @@ from scipy.spatial import cKDTree
 
 from mira.geometry import pairs_free
 from mira.grid.occupancy import OccupancyGrid
-from mira.heap import CLOSED, pop, push_or_decrease, reconstruct
+from mira.heap import CLOSED, reconstruct, sift_down, sift_up
 from mira.planners.kernels import component_labels, incremental_knn_pairs
 
 _KEY = np.int64(1) << 32
@@ -55,7 +55,13 @@ def graph_astar(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
     expansions = 0
     found = False
     while size > 0:
-        cur, size = pop(heap, pos, f, g, order, size)
+        cur = heap[0]
+        size -= 1
+        if size > 0:
+            heap[0] = heap[size]
+            pos[heap[0]] = 0
+            sift_down(heap, pos, f, g, order, 0, size)
+        pos[cur] = CLOSED
         expansions += 1
         if cur == t:
             found = True
@@ -72,7 +78,11 @@ def graph_astar(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
                 parent[nb] = cur
                 order[nb] = counter
                 counter += 1
-                size = push_or_decrease(heap, pos, f, g, order, nb, size)
+                if pos[nb] < 0:
+                    heap[size] = nb
+                    pos[nb] = size
+                    size += 1
+                sift_up(heap, pos, f, g, order, pos[nb])
     if not found:
         return np.empty(0, dtype=np.int64), np.inf, expansions
     return reconstruct(parent, t), g[t], expansions
