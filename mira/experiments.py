@@ -38,7 +38,7 @@ from mira.planners.registry import get_spec, make_planner
 DEFAULT_DIR = Path("experiments")
 DEFAULT_SIZE = (96, 128)
 
-_TOP_KEYS = ("title", "factor", "notes", "protocol", "maps", "missions", "seeds",
+_TOP_KEYS = ("title", "factor", "notes", "analysis", "protocol", "maps", "missions", "seeds",
              "algorithms", "sequence", "conditions")
 _TOP_REQUIRED = ("title", "factor", "protocol", "maps", "missions", "seeds", "conditions")
 _PROTOCOL_KEYS = ("deadline_s", "par_factor", "seeds_per_unit", "resamples")
@@ -121,6 +121,9 @@ class Definition:
     sequence: Sequence
     conditions: tuple[Condition, ...]
     notes: str = ""
+    analysis: str = ""
+    """Which paper analysis `mira analyze` applies (e.g. exp9 for a frozen-holdout-style
+    study on one's own maps); empty: the one named like the file."""
 
 
 # ---------------------------------------------------------------------------- field checks
@@ -641,7 +644,8 @@ def _parse(path: Path) -> Definition:
         factor=_text(ctx, doc["factor"], "factor"), protocol=_parse_protocol(ctx, doc["protocol"]),
         maps=maps, missions=plan, seeds=seeds, sequence=sequence,
         conditions=_parse_conditions(ctx, doc, plan, maps, sequence, seeds),
-        notes=str(doc.get("notes") or ""))
+        notes=str(doc.get("notes") or ""),
+        analysis=_text(ctx, doc["analysis"], "analysis") if "analysis" in doc else "")
 
 
 # ------------------------------------------------------------------------------- expansion

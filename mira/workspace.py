@@ -97,9 +97,11 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     """
     from mira.analysis.analyze import analyze
     from mira.errors import InputError
+    from mira.experiments import load_definition
     from mira.records import read_frame, records_dir
 
     path = experiment_path(experiment, experiments_dir)
+    kind = load_definition(str(path), experiments_dir).analysis or path.stem
     directory = manifest_dir(path.stem, manifests_dir)
     manifest = load_manifest(directory)
     rdir = records_dir(Path(results_dir), manifest.experiment)
@@ -111,6 +113,6 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     if blocking:
         raise InputError(f"{manifest.experiment}: `mira validate` finds {len(blocking)} "
                          f"problem(s), e.g. {blocking[0]}")
-    return analyze(manifest.experiment, read_frame(rdir), manifest.protocol,
+    return analyze(kind, read_frame(rdir), manifest.protocol,
                    Path(results_dir) / manifest.experiment, resamples=resamples, seed=seed,
                    allow_incomplete=allow_incomplete, expected_keys=manifest.runs)

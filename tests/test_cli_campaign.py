@@ -102,3 +102,18 @@ def test_unknown_experiment_or_algorithm_exit_2(capsys, dirs):
     code, _, err = run(["run", "smoke", "--algorithms", "prm,nope", *opts], capsys)
     assert code == 2 and "nope" in err
     assert not dirs["--results-dir"].exists()
+
+
+def test_own_study_names_the_paper_analysis_it_uses(capsys, dirs):
+    exp = dirs["--experiments-dir"]
+    text = (exp / "smoke.yaml").read_text()
+    (exp / "my-study.yaml").write_text("analysis: exp9\n" + text)
+    (exp / "no-analysis.yaml").write_text(text)
+    opts = _opts(dirs, "--experiments-dir", "--manifests-dir", "--results-dir")
+    for name in ("my-study", "no-analysis"):
+        code, _, _ = run(["run", name, "--no-memory", *opts], capsys)
+        assert code == 0
+    code, out, _ = run(["analyze", "my-study", "--resamples", "200", *opts], capsys)
+    assert code == 0 and "table3_topology_success" in out
+    code, _, err = run(["analyze", "no-analysis", *opts], capsys)
+    assert code == 2 and "analysis: exp9" in err

@@ -128,7 +128,9 @@ def analyze(experiment: str, records: pd.DataFrame, protocol: Any = None,
     """
     analysis = ANALYSES.get(experiment)
     if analysis is None:
-        raise InputError(f"analysis of {experiment} is not implemented yet")
+        raise InputError(f"analysis of {experiment} is not implemented yet (analyses: "
+                         f"{', '.join(sorted(ANALYSES))}; a definition of your own can name "
+                         "one with `analysis: exp9`)")
     if records.empty:
         raise InputError(f"{experiment}: no records to analyse")
     counter = record_counter(experiment, records, expected_keys, allow_incomplete)
