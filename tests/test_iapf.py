@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners import iapf
+from mira.planners import base, iapf
 from mira.planners.base import Budget, MissionResult
 from mira.planners.iapf import IAPFParams, IAPFPlanner
 from mira.validate import validate_mission
@@ -110,8 +110,9 @@ def test_past_deadline_times_out():
 
 
 def test_deadline_inside_a_leg_stops_it(monkeypatch):
-    calls = iter([False, True])  # before the leg: in time; before its first chunk: late
-    monkeypatch.setattr(iapf, "past", lambda deadline: next(calls, True))
+    # Between legs (the shared leg loop) in time; inside the leg, before its first chunk: late.
+    monkeypatch.setattr(base, "past", lambda deadline: False)
+    monkeypatch.setattr(iapf, "past", lambda deadline: True)
     free = np.ones((30, 40), dtype=bool)
     res = plan(free, [(15, 3), (15, 36), (3, 3)])
     assert res.status == "timeout" and res.failure_reason == "deadline"

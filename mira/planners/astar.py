@@ -18,7 +18,7 @@ from mira.planners.base import (
     TimeBreakdown,
     failed_leg,
     mission_status,
-    past,
+    run_legs,
 )
 from mira.planners.shortcut import shortcut_path
 
@@ -33,6 +33,25 @@ class AStarPlanner:
     name = "astar"
     profile = "default"
 
+    def _plan_leg(self, grid: OccupancyGrid, s: np.ndarray, t: np.ndarray, counters: Counters,
+                  times: TimeBreakdown) -> LegResult:
+        """One optimal grid leg, shortcut."""
+        t0 = time.perf_counter()
+        res = astar(grid.free, tuple(s), tuple(t))
+        t1 = time.perf_counter()
+        times.queries += t1 - t0
+        counters.search_expansions += res.expansions
+        if not res.found:
+            return failed_leg(REASON_NO_PATH, t1 - t0, grid_length=float("inf"))
+        waypoints, checks = shortcut_path(grid, res.cells)
+        t2 = time.perf_counter()
+        times.post += t2 - t1
+        counters.collision_checks += checks
+        return LegResult(success=True, waypoints=waypoints, length=polyline_length(waypoints),
+                         raw_length=res.length, collision_checks=checks,
+                         search_expansions=res.expansions, time_s=t2 - t0,
+                         diagnostics={"grid_length": res.length})
+
     def plan_mission(
         self,
         grid: OccupancyGrid,
@@ -45,35 +64,10 @@ class AStarPlanner:
         poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
         counters = Counters()
         times = TimeBreakdown()
-        legs: list[LegResult] = []
-        timed_out = False
-        for j in range(len(poses) - 1):
-            if past(deadline):
-                timed_out = True
-                break
-            t0 = time.perf_counter()
-            res = astar(grid.free, tuple(poses[j]), tuple(poses[j + 1]))
-            t1 = time.perf_counter()
-            times.queries += t1 - t0
-            counters.search_expansions += res.expansions
-            if not res.found:
-                legs.append(failed_leg(REASON_NO_PATH, t1 - t0, grid_length=float("inf")))
-                continue
-            waypoints, checks = shortcut_path(grid, res.cells)
-            t2 = time.perf_counter()
-            times.post += t2 - t1
-            counters.collision_checks += checks
-            legs.append(
-                LegResult(
-                    success=True,
-                    waypoints=waypoints,
-                    length=polyline_length(waypoints),
-                    raw_length=res.length,
-                    collision_checks=checks,
-                    search_expansions=res.expansions,
-                    time_s=t2 - t0,
-                    diagnostics={"grid_length": res.length},
-                )
-            )
+
+        def leg(j: int) -> tuple[LegResult, bool]:
+            return self._plan_leg(grid, poses[j], poses[j + 1], counters, times), False
+
+        legs, timed_out = run_legs(len(poses) - 1, deadline, leg)
         status, reason = mission_status(legs, len(poses) - 1, timed_out)
         return MissionResult(status, reason, legs, counters, times)

@@ -8,6 +8,7 @@ deadline, and return a `MissionResult`.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Protocol
 
@@ -148,6 +149,24 @@ def failed_leg(reason: str, time_s: float = 0.0, **diagnostics) -> LegResult:
         time_s=time_s,
         diagnostics=dict(diagnostics),
     )
+
+
+def run_legs(n_legs: int, deadline: float,
+             plan_leg: Callable[[int], tuple[LegResult, bool]]) -> tuple[list[LegResult], bool]:
+    """The shared leg loop: plan legs 0..n_legs-1 in order (later legs go on after a failed
+    one), stopping when the deadline passes before a leg or `plan_leg(j)` reports it passed.
+
+    Returns (legs, timed_out).
+    """
+    legs: list[LegResult] = []
+    for j in range(n_legs):
+        if past(deadline):
+            return legs, True
+        leg, timed_out = plan_leg(j)
+        legs.append(leg)
+        if timed_out:
+            return legs, True
+    return legs, False
 
 
 def mission_status(legs: list[LegResult], n_legs: int, timed_out: bool) -> tuple[str, str | None]:

@@ -31,6 +31,7 @@ from mira.planners.base import (
     failed_leg,
     mission_status,
     past,
+    run_legs,
 )
 from mira.planners.shortcut import shortcut_path
 
@@ -415,22 +416,17 @@ class IAPFPlanner:
         poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
         counters = Counters()
         times = TimeBreakdown()
-        legs: list[LegResult] = []
         raw_paths: list[np.ndarray] = []
-        timed_out = False
-        cgr, cgc = field_gradient(grid.clearance)
-        for j in range(len(poses) - 1):
-            if past(deadline):
-                timed_out = True
-                break
-            leg, raw = self._plan_leg(grid, poses[j], poses[j + 1], (cgr, cgc), deadline, times)
-            legs.append(leg)
+        clear_grad = field_gradient(grid.clearance)
+
+        def plan(j: int) -> tuple[LegResult, bool]:
+            leg, raw = self._plan_leg(grid, poses[j], poses[j + 1], clear_grad, deadline, times)
             raw_paths.append(raw)
             counters.collision_checks += leg.collision_checks
             counters.search_expansions += leg.search_expansions
-            if leg.failure_reason == REASON_DEADLINE:
-                timed_out = True
-                break
+            return leg, leg.failure_reason == REASON_DEADLINE
+
+        legs, timed_out = run_legs(len(poses) - 1, deadline, plan)
         status, reason = mission_status(legs, len(poses) - 1, timed_out)
         return MissionResult(status, reason, legs, counters, times,
                              diagnostics={"escapes": sum(int(leg.diagnostics.get("escapes", 0))

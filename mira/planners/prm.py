@@ -28,6 +28,7 @@ from mira.planners.base import (
     failed_leg,
     mission_status,
     past,
+    run_legs,
 )
 from mira.planners.roadmap import Roadmap, RoadmapView
 from mira.planners.shortcut import shortcut_path
@@ -120,14 +121,9 @@ class PRMPlanner:
             return MissionResult(STATUS_FAILED, REASON_CEILING, [], counters, times)
         rm = self.build(grid, reserved, n, rng, times)
         index = {tuple(c): i for i, c in enumerate(reserved.tolist())}
-        legs: list[LegResult] = []
-        timed_out = False
-        for j in range(len(poses) - 1):
-            if past(deadline):
-                timed_out = True
-                break
-            s, t = index[tuple(poses[j].tolist())], index[tuple(poses[j + 1].tolist())]
-            legs.append(run_leg_query(grid, rm, s, t, times, counters))
+        legs, timed_out = run_legs(len(poses) - 1, deadline, lambda j: (run_leg_query(
+            grid, rm, index[tuple(poses[j].tolist())], index[tuple(poses[j + 1].tolist())],
+            times, counters), False))
         counters.nodes_initial = rm.n
         counters.nodes_resident_max = rm.resident_max
         counters.edges = rm.n_edges

@@ -30,6 +30,7 @@ from mira.planners.base import (
     failed_leg,
     mission_status,
     past,
+    run_legs,
 )
 from mira.planners.shortcut import shortcut_path
 from mira.planners.trees import (
@@ -162,17 +163,10 @@ class _TreePlanner:
         poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
         counters, times = Counters(), TimeBreakdown()
         ctx = self._prepare(grid, times)
-        legs: list[LegResult] = []
-        timed_out = False
-        for j in range(len(poses) - 1):
-            if past(deadline):
-                timed_out = True
-                break
-            leg, timed_out = self._run_leg(grid, ctx, poses[j], poses[j + 1], rng, deadline,
-                                           times, counters)
-            legs.append(leg)
-            if timed_out:
-                break
+        legs, timed_out = run_legs(
+            len(poses) - 1, deadline,
+            lambda j: self._run_leg(grid, ctx, poses[j], poses[j + 1], rng, deadline, times,
+                                    counters))
         status, reason = mission_status(legs, len(poses) - 1, timed_out)
         iterations = sum(int(leg.diagnostics.get("iterations", 0)) for leg in legs)
         return MissionResult(status, reason, legs, counters, times,
