@@ -27,6 +27,22 @@ maps_app = typer.Typer(help="Generate, inspect and draw occupancy-grid maps.",
                        no_args_is_help=True)
 missions_app = typer.Typer(help="Draw ordered inspection missions on a map.",
                            no_args_is_help=True)
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import version
+
+        typer.echo(f"mira {version('mira')}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+) -> None:
+    """MIRA: ordered inspection-route planning and benchmarking on occupancy grids."""
+
+
 app.add_typer(maps_app, name="maps")
 app.add_typer(missions_app, name="missions")
 

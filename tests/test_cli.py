@@ -207,3 +207,8 @@ def test_plan_with_a_closure_event(tmp_path, capsys):
     code, _, err = run(["plan", map_path, "--poses", poses.strip(), "-a", "mira-prm",
                         "--close", "pcs-aisle:99"], capsys)
     assert code == 2 and "LEG must be between 1 and 6" in err
+
+
+def test_version(capsys):
+    code, out, _ = run(["--version"], capsys)
+    assert code == 0 and out.startswith("mira ")
