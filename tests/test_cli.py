@@ -4,21 +4,10 @@ import json
 
 import numpy as np
 import pytest
+from _cli import run
 from _paths import MOVINGAI_DIR as MOVINGAI
 
-from mira.cli import main
 from mira.grid.io import load_grid
-
-
-def run(argv, capsys):
-    """Run the CLI in-process: (exit code, stdout, stderr)."""
-    try:
-        main([str(a) for a in argv])
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture

@@ -4,21 +4,9 @@ import shutil
 from pathlib import Path
 
 import pytest
-
-from mira.cli import main
+from _cli import run
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-def run(argv, capsys):
-    """Run the CLI in-process: (exit code, stdout, stderr)."""
-    try:
-        main([str(a) for a in argv])
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.spatial import cKDTree
 
 from mira.planners.mira_prm.diagnose import (
     DiagnoseConfig,
@@ -89,9 +88,9 @@ def test_no_samples():
     assert f.deviation == DiagnoseConfig().dev_cap and f.detour == DiagnoseConfig().dt_cap
 
 
-def test_tree_reuse_and_success_needs_path():
+def test_repeat_call_and_success_needs_path():
     d = diagnose(SAMPLES, NODES, 2.0, success=True, raw_path=PATH, raw_length=16.0,
-                 guide_length=12.0, expansions=4, n_nodes=10, tree=cKDTree(NODES))
+                 guide_length=12.0, expansions=4, n_nodes=10)
     np.testing.assert_allclose(d.delta, _ok().delta)
     with pytest.raises(ValueError):
         _ok(raw_path=None)

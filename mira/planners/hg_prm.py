@@ -523,12 +523,3 @@ class HGPRMPlanner:
                      budget: Budget, deadline: float) -> MissionResult:
         """Plan every leg on a fresh per-query graph (the ceiling does not apply)."""
         return run_per_query_mission(grid, poses, rng, budget, deadline, self.plan_leg)
-
-
-def warm_up() -> None:
-    """Compile (or load) this module's numba kernel before anything is timed."""
-    coords = np.array([[0.0, 0.0], [1.0, 1.0]])
-    weighted_graph_astar(np.array([0, 1, 2], dtype=np.int64), np.array([1, 0], dtype=np.int64),
-                         np.array([1.0, 1.0]), coords, 0, 1, 0.5)
-    ranked_knn_pairs(coords, np.array([2.0, 0.0]), np.array([0, 1], dtype=np.int64),
-                     np.array([1, 1], dtype=np.int64), 0.5)

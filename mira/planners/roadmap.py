@@ -247,10 +247,6 @@ class Roadmap:
             self._csr = None
         return int(len(new))
 
-    def forget_tests(self) -> None:
-        """Forget which pairs were tested (after a map change, old verdicts no longer hold)."""
-        self._tested = np.empty(0, dtype=np.int64)
-
     def retire_edges_where(self, bad: np.ndarray) -> int:
         """Retire the live edges flagged in `bad` (aligned with `edge_array()`); returns count."""
         live = np.flatnonzero(self._edge_alive)

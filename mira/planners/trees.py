@@ -353,19 +353,3 @@ def tree_path(nodes: np.ndarray, parent: np.ndarray, leaf: int) -> np.ndarray:
         out[i, 1] = nodes[v, 1]
         v = parent[v]
     return out
-
-
-def warm_up_trees() -> None:
-    """Compile (or load) the tree kernels with the argument types the planners use."""
-    free = np.ones((6, 6), dtype=np.bool_)
-    free.setflags(write=False)
-    samples = np.array([[5, 5], [0, 5], [5, 0]], dtype=np.int64)
-    tree = Tree.rooted(free.shape, 8, (0, 0))
-    eta_map = np.full(free.shape, 2.0)
-    rrt_chunk(free, tree.nodes, tree.parent, tree.cost, tree.in_tree, eta_map, samples, 5, 5,
-              tree.stats)
-    tree_path(tree.nodes, tree.parent, tree.size - 1)
-    tree = Tree.rooted(free.shape, 8, (0, 0))
-    rrt_star_chunk(free, tree.nodes, tree.parent, tree.cost, tree.child, tree.sibling,
-                   tree.in_tree, tree.cand, samples, 5, 5, 2.0, 9.0, tree.stats)
-    best_candidate(tree.nodes, tree.cost, tree.cand, int(tree.stats[N_CAND]), 5, 5)

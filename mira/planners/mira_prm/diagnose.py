@@ -57,12 +57,10 @@ def point_polyline_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndar
     return polyline_distance(pts, poly)
 
 
-def nearest_node_distance(samples: np.ndarray, nodes: np.ndarray,
-                          tree: object | None = None) -> np.ndarray:
+def nearest_node_distance(samples: np.ndarray, nodes: np.ndarray) -> np.ndarray:
     """Euclidean distance from each sample to its nearest roadmap node (inf without nodes).
 
-    Exact brute force in compiled code (roadmaps hold a few hundred nodes); `tree` is
-    accepted for callers that have one and is not needed.
+    Exact brute force in compiled code (roadmaps hold a few hundred nodes).
     """
     pts = np.ascontiguousarray(np.asarray(samples, dtype=np.float64).reshape(-1, 2))
     if len(pts) == 0:
@@ -116,18 +114,18 @@ def diagnosis_score(support: float, uf: float, detour: float, deviation: float,
 
 def diagnose(samples: np.ndarray, nodes: np.ndarray, h: float, *, success: bool,
              raw_path: np.ndarray | None, raw_length: float, guide_length: float,
-             expansions: int, n_nodes: int, cfg: DiagnoseConfig = DiagnoseConfig(),
-             tree: object | None = None) -> Diagnosis:
+             expansions: int, n_nodes: int, cfg: DiagnoseConfig = DiagnoseConfig()
+             ) -> Diagnosis:
     """Diagnose one roadmap query against its guide samples (spec 7.3).
 
     With K = 0 samples, S, Uf, Es and (on success) Dev are defined as 0 and `delta` /
     `path_dist` are empty. On failure Dt = dt_cap and Dev = dev_cap (score terms 1) and
-    `path_dist` is inf for every sample. `tree` is an optional cKDTree on `nodes` to reuse.
+    `path_dist` is inf for every sample.
     """
     if success and raw_path is None:
         raise ValueError("a successful query needs its raw_path")
     samples = np.asarray(samples, dtype=np.float64).reshape(-1, 2)
-    delta = nearest_node_distance(samples, nodes, tree) / float(h)
+    delta = nearest_node_distance(samples, nodes) / float(h)
     support, uf, es = _support_terms(delta, cfg)
     if success:
         path_dist = point_polyline_distance(samples, raw_path)
