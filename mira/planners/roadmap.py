@@ -130,7 +130,8 @@ class Roadmap:
         self._cells = np.empty((max(capacity, 16), 2), dtype=np.int64)
         self._alive = np.zeros(max(capacity, 16), dtype=bool)
         self.n = 0
-        self._index: dict[tuple[int, int], int] = {}
+        # Node index of the resident node at each cell (-1: none): vectorised lookups.
+        self._at = np.full(grid.shape, -1, dtype=np.int64)
         self._edges = np.empty((0, 2), dtype=np.int64)
         self._edge_alive = np.empty(0, dtype=bool)
         self._tested = np.empty(0, dtype=np.int64)
@@ -157,25 +158,31 @@ class Roadmap:
 
     def index_of(self, cell: tuple[int, int]) -> int | None:
         """Node index of a resident node at `cell`, else None."""
-        i = self._index.get((int(cell[0]), int(cell[1])))
-        return i if i is not None and self._alive[i] else None
+        r, c = int(cell[0]), int(cell[1])
+        if not (0 <= r < self._at.shape[0] and 0 <= c < self._at.shape[1]):
+            return None
+        i = int(self._at[r, c])
+        return i if i >= 0 else None
 
     def add_nodes(self, cells: np.ndarray) -> np.ndarray:
         """Add cells as nodes (a cell already resident returns its existing index)."""
         cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-        out = np.empty(len(cells), dtype=np.int64)
-        for k, (r, c) in enumerate(cells.tolist()):
-            existing = self.index_of((r, c))
-            if existing is not None:
-                out[k] = existing
-                continue
-            if self.n == len(self._cells):
-                self._grow()
-            self._cells[self.n] = (r, c)
-            self._alive[self.n] = True
-            self._index[(r, c)] = self.n
-            out[k] = self.n
-            self.n += 1
+        if len(cells) == 0:
+            return np.empty(0, dtype=np.int64)
+        flat = cells[:, 0] * self._at.shape[1] + cells[:, 1]
+        uniq, first, inverse = np.unique(flat, return_index=True, return_inverse=True)
+        ids = self._at.ravel()[uniq]
+        fresh = np.flatnonzero(ids < 0)
+        fresh = fresh[np.argsort(first[fresh], kind="stable")]  # new nodes in input order
+        while self.n + len(fresh) > len(self._cells):
+            self._grow()
+        new_ids = np.arange(self.n, self.n + len(fresh))
+        ids[fresh] = new_ids
+        self._cells[new_ids] = cells[first[fresh]]
+        self._alive[new_ids] = True
+        self._at.ravel()[uniq[fresh]] = new_ids
+        self.n += len(fresh)
+        out = ids[inverse.reshape(-1)]
         self.resident_max = max(self.resident_max, self.resident)
         self._tree = None
         self._csr = None
@@ -196,8 +203,7 @@ class Roadmap:
         if len(idx) == 0:
             return 0
         self._alive[idx] = False
-        for i in idx.tolist():
-            self._index.pop(tuple(self._cells[i].tolist()), None)
+        self._at[self._cells[idx, 0], self._cells[idx, 1]] = -1
         dead = ~self._alive[: self.n]
         self._edge_alive &= ~(dead[self._edges[:, 0]] | dead[self._edges[:, 1]])
         self._tree = None
@@ -316,6 +322,7 @@ class Roadmap:
         if self._csr is None:
             e = self.edge_array()
             n = self.n
+            self._coords = self._cells[:n].astype(np.float64)  # for the A* heuristic
             if len(e):
                 a = np.concatenate([e[:, 0], e[:, 1]])
                 b = np.concatenate([e[:, 1], e[:, 0]])
@@ -336,8 +343,7 @@ class Roadmap:
         if s == t:
             return Query(np.array([s]), self._cells[[s]].copy(), 0.0, 0)
         indptr, indices, weights = self._graph()
-        path, length, exp = graph_astar(indptr, indices, weights,
-                                        self._cells[: self.n].astype(np.float64), s, t)
+        path, length, exp = graph_astar(indptr, indices, weights, self._coords, s, t)
         return Query(path, self._cells[path].copy(), float(length), int(exp))
 
     def components(self) -> np.ndarray:
