@@ -76,8 +76,9 @@ def save_figure(fig, out: str | os.PathLike) -> None:
 
 def _draw_roadmap(ax, roadmap) -> None:
     """Sampling density (the paper's Fig. 2 style), roadmap edges and nodes, refinement nodes."""
-    if roadmap.density is not None:
-        dens = np.ma.masked_where(roadmap.density <= 0, roadmap.density)
+    density = roadmap.density
+    if density is not None:
+        dens = np.ma.masked_where(density <= 0, density)
         im = ax.imshow(dens, cmap="magma_r", alpha=0.55, interpolation="nearest", zorder=1)
         plt.colorbar(im, ax=ax, fraction=0.03, pad=0.02, label="sampling PMF p(x)")
     if len(roadmap.edges):

@@ -9,6 +9,7 @@ being resident and their edges go, but indices stay stable.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -110,11 +111,19 @@ class RoadmapView:
     cells: np.ndarray
     edges: np.ndarray
     refined: np.ndarray
-    density: np.ndarray | None
+    density_source: np.ndarray | Callable[[], np.ndarray] | None
+
+    @property
+    def density(self) -> np.ndarray | None:
+        """The sampling density, evaluated on first use (after the timed run, for figures)."""
+        src = self.density_source
+        return src() if callable(src) else src
 
     @staticmethod
-    def of(rm: Roadmap, refined: list[int], density: np.ndarray | None) -> RoadmapView:
-        """Snapshot `rm`; `refined` are node indices added by feedback or repair."""
+    def of(rm: Roadmap, refined: list[int],
+           density: np.ndarray | Callable[[], np.ndarray] | None) -> RoadmapView:
+        """Snapshot `rm`; `refined` are node indices added by feedback or repair; `density` may
+        be a function, so a planner never pays for a dense map that only a figure needs."""
         alive = rm.alive
         is_refined = np.zeros(rm.n, dtype=bool)
         is_refined[np.asarray(refined, dtype=np.int64)] = True

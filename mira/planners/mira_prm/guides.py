@@ -14,10 +14,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from mira.astar_grid import astar
+from mira.astar_grid import astar, astar_search
 from mira.geometry import dedupe_consecutive, polyline_length, supercover_cells
 from mira.grid.occupancy import OccupancyGrid
+from mira.planners.mira_prm.fields import edt_sq
 
 _EMPTY = np.empty((0, 2), dtype=np.int64)
 _EMPTY.setflags(write=False)
@@ -39,43 +41,155 @@ class Guide:
 
 @dataclass(frozen=True, eq=False)
 class CoarseMap:
-    """Per-grid coarse data shared by all legs: coarse free mask and each block's best fine cell."""
+    """Per-grid coarse data shared by all legs: the coarse free mask and the fine clearances."""
 
     factor: int
     free: np.ndarray
-    best: np.ndarray  # (H', W', 2) int64: the free fine cell of largest clearance per block
+    d2: np.ndarray  # (H, W) int64 squared clearance of the fine grid (fields.edt_sq)
+
+    @property
+    def best(self) -> np.ndarray:
+        """(H', W', 2) the free fine cell of largest clearance in every block (dense; for tests)."""
+        hc, wc = self.free.shape
+        out = np.empty((hc, wc, 2), dtype=np.int64)
+        for i in range(hc):
+            for j in range(wc):
+                out[i, j] = _block_best(self.d2, self.factor, i, j)
+        return out
 
 
-def _blocks(arr: np.ndarray, factor: int, fill: float | bool) -> np.ndarray:
-    """Pad `arr` with `fill` to a multiple of `factor` and view it as (H', W', factor**2) blocks."""
-    h, w = arr.shape
+@njit(cache=True, nogil=True)
+def _coarse_free(free: np.ndarray, factor: int) -> np.ndarray:
+    """Conservative coarse mask: free iff all its fine cells are in bounds and free."""
+    h, w = free.shape
     hc, wc = -(-h // factor), -(-w // factor)
-    padded = np.full((hc * factor, wc * factor), fill, dtype=arr.dtype)
-    padded[:h, :w] = arr
-    blocks = padded.reshape(hc, factor, wc, factor).transpose(0, 2, 1, 3)
-    return blocks.reshape(hc, wc, factor * factor)
+    out = np.ones((hc, wc), dtype=np.bool_)
+    for r in range(hc * factor):
+        for c in range(wc * factor):
+            if r >= h or c >= w or not free[r, c]:
+                out[r // factor, c // factor] = False
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _block_best(d2: np.ndarray, factor: int, i: int, j: int) -> np.ndarray:
+    """The fine cell of largest clearance in block (i, j), lowest row-major index on ties.
+
+    A block with no free cell gives its first in-bounds cell (clearance 0), as an argmax over
+    the block's clearances would.
+    """
+    h, w = d2.shape
+    best = -1
+    out = np.empty(2, dtype=np.int64)
+    for r in range(i * factor, min((i + 1) * factor, h)):
+        for c in range(j * factor, min((j + 1) * factor, w)):
+            if d2[r, c] > best:
+                best = d2[r, c]
+                out[0] = r
+                out[1] = c
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _reaches(free: np.ndarray, factor: int, blocks: np.ndarray, sr: int, sc: int, tr: int,
+             tc: int, to_block: bool) -> bool:
+    """4-connected search from (sr, sc) inside the given coarse blocks: does it reach the
+    cell (tr, tc), or with `to_block` any cell of the block holding (tr, tc)?"""
+    h, w = free.shape
+    hc = -(-h // factor)
+    wc = -(-w // factor)
+    allowed = np.zeros((hc, wc), dtype=np.bool_)
+    for k in range(blocks.shape[0]):
+        allowed[blocks[k, 0], blocks[k, 1]] = True
+    seen = np.zeros((h, w), dtype=np.bool_)
+    stack = np.empty((blocks.shape[0] * factor * factor + 4, 2), dtype=np.int64)
+    stack[0, 0] = sr
+    stack[0, 1] = sc
+    seen[sr, sc] = True
+    n = 1
+    while n > 0:
+        n -= 1
+        r, c = stack[n, 0], stack[n, 1]
+        if (r == tr and c == tc) or (to_block and r // factor == tr // factor
+                                     and c // factor == tc // factor):
+            return True
+        for k in range(4):
+            rr = r + (1 if k == 0 else (-1 if k == 1 else 0))
+            cc = c + (1 if k == 2 else (-1 if k == 3 else 0))
+            if rr < 0 or rr >= h or cc < 0 or cc >= w or seen[rr, cc] or not free[rr, cc]:
+                continue
+            if not allowed[rr // factor, cc // factor]:
+                continue
+            seen[rr, cc] = True
+            stack[n, 0] = rr
+            stack[n, 1] = cc
+            n += 1
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _with_corners(blocks: np.ndarray) -> np.ndarray:
+    """The blocks of a coarse step (one or two), plus the two orthogonal blocks beside a
+    diagonal step, through which the fine cells of its two blocks connect."""
+    if blocks.shape[0] < 2 or (blocks[0, 0] == blocks[1, 0] or blocks[0, 1] == blocks[1, 1]):
+        return blocks
+    out = np.empty((4, 2), dtype=np.int64)
+    out[:2] = blocks[:2]
+    out[2, 0], out[2, 1] = blocks[0, 0], blocks[1, 1]
+    out[3, 0], out[3, 1] = blocks[1, 0], blocks[0, 1]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _coarse_leg(free: np.ndarray, d2: np.ndarray, cfree: np.ndarray, factor: int, sr: int,
+                sc: int, tr: int, tc: int) -> tuple[np.ndarray, bool]:
+    """Coarse A* (s and t blocks forced free) mapped to fine cells, s first and t last.
+
+    Returns (polyline, local): an empty polyline when the coarse grid has no path; `local` is
+    True when the chain provably connects s to t on the fine grid (s and t reach its inner
+    all-free blocks, and every diagonal step has an all-free orthogonal block beside it);
+    otherwise only a fine search can tell whether the leg is feasible at all.
+    """
+    cs_r, cs_c, ct_r, ct_c = sr // factor, sc // factor, tr // factor, tc // factor
+    forced = cfree.copy()
+    forced[cs_r, cs_c] = True
+    forced[ct_r, ct_c] = True
+    path, _ = astar_search(forced, cs_r, cs_c, ct_r, ct_c)
+    m = path.shape[0]
+    if m == 0:
+        return np.empty((0, 2), dtype=np.int64), False
+    out = np.empty((m + 2, 2), dtype=np.int64)
+    out[0, 0] = sr
+    out[0, 1] = sc
+    for k in range(m):
+        out[k + 1] = _block_best(d2, factor, path[k, 0], path[k, 1])
+    out[m + 1, 0] = tr
+    out[m + 1, 1] = tc
+    if m <= 2:
+        return out, _reaches(free, factor, _with_corners(path), sr, sc, tr, tc, False)
+    local = (_reaches(free, factor, _with_corners(path[:2]), sr, sc, factor * path[1, 0],
+                      factor * path[1, 1], True)
+             and _reaches(free, factor, _with_corners(path[m - 2:]), tr, tc,
+                          factor * path[m - 2, 0], factor * path[m - 2, 1], True))
+    for k in range(1, m - 2):
+        a0, a1, b0, b1 = path[k, 0], path[k, 1], path[k + 1, 0], path[k + 1, 1]
+        if a0 != b0 and a1 != b1 and not (cfree[a0, b1] or cfree[b0, a1]):
+            local = False
+    return out, local
 
 
 def coarse_free(free: np.ndarray, factor: int = 2) -> np.ndarray:
     """Conservative coarse mask: free iff all its fine cells are free (off-map = blocked)."""
     if factor < 1:
         raise ValueError(f"coarse factor must be >= 1, got {factor}")
-    return _blocks(np.asarray(free, dtype=bool), factor, False).all(axis=2)
+    return _coarse_free(np.ascontiguousarray(free, dtype=np.bool_), int(factor))
 
 
-def coarse_map(grid: OccupancyGrid, factor: int = 2) -> CoarseMap:
-    """Precompute the coarse mask and each block's free fine cell of largest clearance (vectorised).
-
-    Within a block, argmax returns the first maximum in block-local row-major order, which is the
-    lowest global row-major index among the tied cells.
-    """
-    score = np.where(grid.free, grid.clearance, -1.0)
-    local = _blocks(score, factor, -1.0).argmax(axis=2)
-    hc, wc = local.shape
-    rows = np.arange(hc)[:, None] * factor + local // factor
-    cols = np.arange(wc)[None, :] * factor + local % factor
-    best = np.stack([rows, cols], axis=-1).astype(np.int64)
-    return CoarseMap(factor=factor, free=coarse_free(grid.free, factor), best=best)
+def coarse_map(grid: OccupancyGrid, factor: int = 2, d2: np.ndarray | None = None) -> CoarseMap:
+    """The coarse mask and the fine squared clearance (computed here unless given)."""
+    if d2 is None:
+        d2 = edt_sq(grid.free)
+    return CoarseMap(factor=factor, free=coarse_free(grid.free, factor), d2=d2)
 
 
 def _make_guide(polyline: np.ndarray, coarse: bool) -> Guide:
@@ -90,20 +204,6 @@ def _infeasible() -> Guide:
     return Guide(polyline=_EMPTY, length=math.inf, coarse=False)
 
 
-def _coarse_polyline(cmap: CoarseMap, s: tuple[int, int], t: tuple[int, int]) -> np.ndarray | None:
-    """Coarse A* (s and t blocks forced free) mapped to fine cells, s prepended, t appended."""
-    f = cmap.factor
-    cs, ct = (s[0] // f, s[1] // f), (t[0] // f, t[1] // f)
-    cfree = cmap.free.copy()
-    cfree[cs] = True
-    cfree[ct] = True
-    path = astar(cfree, cs, ct)
-    if not path.found:
-        return None
-    mid = cmap.best[path.cells[:, 0], path.cells[:, 1]]
-    return np.vstack([np.array([s], dtype=np.int64), mid, np.array([t], dtype=np.int64)])
-
-
 def leg_guide(
     grid: OccupancyGrid,
     s: Sequence[int] | np.ndarray,
@@ -113,32 +213,36 @@ def leg_guide(
 ) -> Guide:
     """Guide for the leg s -> t: coarse A* guide, else fine A* cells, else infeasible (empty).
 
-    Disconnection is read off the grid's 4-connected components first (equivalent to 8-connected
-    moves without corner cutting), so an infeasible leg costs no search. `cmap` (from
-    `coarse_map(grid, factor)`) lets several legs of one grid share the coarse precomputation.
+    A leg is feasible when s and t are 4-connected on the fine grid (the moves of 8-connected
+    A* without corner cutting). The coarse guide is kept whenever the leg is feasible; that is
+    certain without any fine search when s and t connect to the coarse chain inside its end
+    blocks, and otherwise settled by fine A*. `cmap` (from `coarse_map(grid, factor)`) lets
+    several legs of one grid share the coarse mask and the clearances.
     """
     s = (int(s[0]), int(s[1]))
     t = (int(t[0]), int(t[1]))
-    label_s, label_t = grid.component_of(*s), grid.component_of(*t)
-    if label_s == 0 or label_s != label_t:
+    if not (grid.is_free(*s) and grid.is_free(*t)):
         return _infeasible()
     if s == t:
         return _make_guide(np.array([s], dtype=np.int64), coarse=True)
     if cmap is None or cmap.factor != factor:
         cmap = coarse_map(grid, factor)
-    poly = _coarse_polyline(cmap, s, t)
-    if poly is not None:
+    poly, local = _coarse_leg(grid.free, cmap.d2, cmap.free, factor, s[0], s[1], t[0], t[1])
+    if len(poly) and local:
         return _make_guide(poly, coarse=True)
     fine = astar(grid.free, s, t)
     if not fine.found:
         return _infeasible()
+    if len(poly):
+        return _make_guide(poly, coarse=True)
     return _make_guide(fine.cells, coarse=False)
 
 
-def mission_guides(grid: OccupancyGrid, poses: np.ndarray, factor: int = 2) -> list[Guide]:
+def mission_guides(grid: OccupancyGrid, poses: np.ndarray, factor: int = 2,
+                   d2: np.ndarray | None = None) -> list[Guide]:
     """One guide per leg (poses[j], poses[j+1]), sharing one coarse precomputation."""
     poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-    cmap = coarse_map(grid, factor)
+    cmap = coarse_map(grid, factor, d2)
     return [leg_guide(grid, poses[j], poses[j + 1], factor, cmap) for j in range(len(poses) - 1)]
 
 

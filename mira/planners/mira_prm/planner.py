@@ -33,11 +33,11 @@ from mira.planners.base import (
 )
 from mira.planners.mira_prm.config import MiraConfig
 from mira.planners.mira_prm.diagnose import Diagnosis, diagnose, gains_below
+from mira.planners.mira_prm.fields import edt_sq
 from mira.planners.mira_prm.guides import Guide, guide_samples, mission_guides
-from mira.planners.mira_prm.priors import Priors, build_priors
 from mira.planners.mira_prm.refine import evidence_aligned_refine
 from mira.planners.mira_prm.repair import apply_update
-from mira.planners.mira_prm.sampling import k_field, sample_weighted
+from mira.planners.mira_prm.sampler import MissionPriors, build_mission_priors
 from mira.planners.prm import run_leg_query, unique_poses
 from mira.planners.roadmap import Query, Roadmap, RoadmapView
 
@@ -61,13 +61,14 @@ class Session:
     rng: np.random.Generator
     ceiling: int | None
     guides: list[Guide]
-    priors: Priors
+    priors: MissionPriors
     roadmap: Roadmap
     h: float
     n0: int
     b_max: int
     samples: list[np.ndarray]
-    k_of_cell: np.ndarray
+    d2: np.ndarray
+    """Squared clearance of the current grid (fields.edt_sq), shared by guides and snapping."""
     added: int = 0
     pairs: dict[tuple, PairState] = field(default_factory=dict)
     refined: list[int] = field(default_factory=list)
@@ -81,8 +82,7 @@ class Session:
 
     def k_for(self, cells: np.ndarray) -> np.ndarray:
         """Adaptive k at each cell (k0 everywhere when adaptive connectivity is off)."""
-        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-        return self.k_of_cell[cells[:, 0], cells[:, 1]]
+        return self.priors.k_for(cells, self.cfg.k_bands(), self.cfg.adaptive_k)
 
 
 class MiraPRMPlanner:
@@ -102,25 +102,26 @@ class MiraPRMPlanner:
                ceiling: int | None, n0: int, b_max: int, times: TimeBreakdown) -> Session:
         cfg = self.cfg
         t0 = time.perf_counter()
-        guides = mission_guides(grid, poses, cfg.coarse_factor)
-        priors = build_priors(grid, poses, guides, cfg.priors)
-        k_of_cell = k_field(priors.g, cfg)
+        d2 = edt_sq(grid.free)
+        guides = mission_guides(grid, poses, cfg.coarse_factor, d2)
+        priors = build_mission_priors(grid, d2, poses, guides, cfg.priors)
         t1 = time.perf_counter()
         reserved = unique_poses(poses)
-        cells = np.vstack([reserved,
-                           sample_weighted(grid, priors.p, reserved, n0 - len(reserved), rng)])
+        taken = np.zeros(grid.shape, dtype=bool)
+        taken[reserved[:, 0], reserved[:, 1]] = True
+        cells = np.vstack([reserved, priors.draw(n0 - len(reserved), rng, taken)])
         rm = Roadmap(grid, capacity=max(64, n0 + b_max + cfg.repair_nodes + 8))
         rm.add_nodes(cells)
         h = math.sqrt(grid.free_count / max(n0, 1))
         samples = [guide_samples(g, cfg.guide_spacing * h) for g in guides]
         t2 = time.perf_counter()
-        rm.connect_all(k_of_cell[rm.cells[:, 0], rm.cells[:, 1]])
+        rm.connect_all(priors.k_for(rm.cells, cfg.k_bands(), cfg.adaptive_k))
         t3 = time.perf_counter()
         times.priors += t1 - t0
         times.sampling += t2 - t1
         times.connection += t3 - t2
         return Session(grid, poses, cfg, rng, ceiling, guides, priors, rm, h, n0, b_max,
-                       samples, k_of_cell)
+                       samples, d2)
 
     # ------------------------------------------------------------------ legs
     def _diagnose(self, ses: Session, leg: int, q: Query) -> Diagnosis:
@@ -146,7 +147,7 @@ class MiraPRMPlanner:
                 else np.zeros(len(alive_idx), dtype=np.int64))
         place = evidence_aligned_refine(
             ses.grid, d, ses.samples[leg], ses.guides[leg].polyline, rm.cells[alive_idx], comp,
-            int(pos[s]), int(pos[t]), ses.h, budget, ses.rng, ses.cfg.refine,
+            int(pos[s]), int(pos[t]), ses.h, budget, ses.rng, ses.cfg.refine, ses.d2,
         )
         if len(place.cells) == 0:
             return 0, ()
@@ -296,4 +297,4 @@ class MiraPRMPlanner:
                        **{f"prior_weight_{k}": v for k, v in ses.priors.active_weights.items()}}
         return MissionResult(status, reason, legs, counters, times, diagnostics=diagnostics,
                              events=events,
-                             artifacts=RoadmapView.of(ses.roadmap, ses.refined, ses.priors.p))
+                             artifacts=RoadmapView.of(ses.roadmap, ses.refined, ses.priors.dense_p))

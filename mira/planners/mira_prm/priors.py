@@ -158,17 +158,23 @@ def _pose_support(grid: OccupancyGrid, q: tuple[int, int], out: np.ndarray) -> N
 
 
 def inspection_field(
-    grid: OccupancyGrid, poses: np.ndarray, f_m: np.ndarray, cfg: PriorConfig = PriorConfig()
+    grid: OccupancyGrid, poses: np.ndarray, f_m: np.ndarray, cfg: PriorConfig = PriorConfig(),
+    flow_max: float | None = None,
 ) -> np.ndarray:
-    """f_i: kernels around the unique free poses, suppressed by gamma_s * f_m / max f_m."""
+    """f_i: kernels around the unique free poses, suppressed by gamma_s * f_m / max f_m.
+
+    `flow_max` replaces max f_m (the sampler's reading of it: the maximum on the guide cells).
+    """
     out = np.zeros(grid.free.shape, dtype=np.float64)
     poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
     for r, c in np.unique(poses, axis=0).tolist():
         if grid.is_free(r, c):
             _pose_support(grid, (r, c), out)
     top = float(np.max(f_m)) if np.size(f_m) else 0.0
+    if flow_max is not None and top > 0:
+        top = float(flow_max)
     if top > 0:
-        out *= 1.0 - cfg.gamma_s * (np.asarray(f_m) / top)
+        out *= np.maximum(1.0 - cfg.gamma_s * (np.asarray(f_m) / top), 0.0)
     return out
 
 
@@ -215,13 +221,19 @@ def build_priors(
     poses: np.ndarray,
     guides: Sequence[Guide],
     cfg: PriorConfig = PriorConfig(),
+    flow_max: float | None = None,
 ) -> Priors:
-    """All prior fields and the mixture PMF of one mission under the variant's config."""
+    """All prior fields and the mixture PMF of one mission under the variant's config.
+
+    This dense evaluation is the reference definition (tests, figures); planners sample
+    through `sampler.MissionPriors`, which evaluates the same fields only where it draws.
+    """
     on = cfg.active()
     zeros = np.zeros(grid.free.shape, dtype=np.float64)
     g = geometry_field(grid, cfg)
     f_m = mission_flow_field(grid, guides, cfg) if on["mission_flow"] else zeros
-    f_i = inspection_field(grid, poses, f_m, cfg) if on["inspection"] else zeros.copy()
+    f_i = (inspection_field(grid, poses, f_m, cfg, flow_max) if on["inspection"]
+           else zeros.copy())
     by_name = {"geometry": g, "mission_flow": f_m, "inspection": f_i}
     fields = {name: by_name[name] for name in PRIOR_NAMES if on[name]}
     p, active, masses = mixture(grid, fields, cfg.weight_map(), cfg.eps)

@@ -64,7 +64,8 @@ def empty_placement() -> Placement:
 # snapping
 
 
-def snap_with_mask(grid: OccupancyGrid, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def snap_with_mask(grid: OccupancyGrid, cells: np.ndarray, clearance: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """Snap positions to the max-clearance free cell of their 3x3; returns (snapped, keep).
 
     Positions are rounded and clipped into the grid first. `snapped` has one row per input;
@@ -72,7 +73,7 @@ def snap_with_mask(grid: OccupancyGrid, cells: np.ndarray) -> tuple[np.ndarray, 
     meaningless). Ties go to the lowest row-major index.
     """
     pos = np.ascontiguousarray(np.asarray(cells, dtype=np.float64).reshape(-1, 2))
-    return snap_cells(grid.free, grid.clearance, pos)
+    return snap_cells(grid.free, grid.clearance if clearance is None else clearance, pos)
 
 
 def snap(grid: OccupancyGrid, cells: np.ndarray) -> np.ndarray:
@@ -131,6 +132,7 @@ class _Batch:
     grid: OccupancyGrid
     nodes: np.ndarray
     cap: int
+    clearance: np.ndarray | None = None  # any array ordered like the clearance (e.g. its square)
     taken: set = field(default_factory=set)
     cells: list = field(default_factory=list)
     kinds: list = field(default_factory=list)
@@ -225,7 +227,7 @@ def _add_bridges(batch: _Batch, samples: np.ndarray, guide: np.ndarray, comp: np
         pos = _bridge_positions(samples, guide, nodes_a, nodes_b, h, batch.cap, cfg.rho_s)
     else:
         pos = _fallback_bridge_positions(nodes_a, nodes_b, h, batch.cap)
-    snapped, keep = snap_with_mask(batch.grid, pos)
+    snapped, keep = snap_with_mask(batch.grid, pos, batch.clearance)
     cells = snapped[keep]
     if len(cells) == 0:
         return
@@ -238,7 +240,7 @@ def _add_bridges(batch: _Batch, samples: np.ndarray, guide: np.ndarray, comp: np
 def _add_nms(batch: _Batch, samples: np.ndarray, order: np.ndarray, kind: str,
              min_dist: float) -> None:
     """Greedy NMS over ordered samples: keep cells >= min_dist from picks and existing nodes."""
-    snapped, keep = snap_with_mask(batch.grid, samples[order])
+    snapped, keep = snap_with_mask(batch.grid, samples[order], batch.clearance)
     cells = snapped[keep]
     far = batch.node_distances(cells) >= min_dist
     for cell in cells[far]:
@@ -273,7 +275,8 @@ def _add_distributed(batch: _Batch, guide: np.ndarray, h: float, rng: np.random.
     frac = (np.arange(batch.cap) + 0.5) / batch.cap
     pos, normal = _points_at_arc(guide, cum, frac * cum[-1])
     shift = rng.uniform(-h / 4.0, h / 4.0, size=batch.cap)
-    snapped, keep = snap_with_mask(batch.grid, pos + shift[:, None] * normal)
+    snapped, keep = snap_with_mask(batch.grid, pos + shift[:, None] * normal,
+                                   batch.clearance)
     cells = snapped[keep]
     for cell in cells[batch.node_distances(cells) >= cfg.detour_drop * h]:
         batch.add(cell, "distributed")
@@ -286,7 +289,8 @@ def _add_distributed(batch: _Batch, guide: np.ndarray, h: float, rng: np.random.
 def evidence_aligned_refine(grid: OccupancyGrid, diag: Diagnosis, samples: np.ndarray,
                             guide: np.ndarray, nodes: np.ndarray, comp: np.ndarray, s_idx: int,
                             t_idx: int, h: float, budget: int, rng: np.random.Generator,
-                            cfg: RefineConfig = RefineConfig()) -> Placement:
+                            cfg: RefineConfig = RefineConfig(),
+                            clearance: np.ndarray | None = None) -> Placement:
     """Place at most min(budget, b_batch) new node cells where the diagnosis says they help.
 
     Stages run in the spec's priority order until the batch is full; the rng is used only by
@@ -301,7 +305,7 @@ def evidence_aligned_refine(grid: OccupancyGrid, diag: Diagnosis, samples: np.nd
     guide = _clean_guide(guide)
     nodes = np.asarray(nodes, dtype=np.float64).reshape(-1, 2)
     comp = np.asarray(comp, dtype=np.int64)
-    batch = _Batch(grid, nodes, cap)
+    batch = _Batch(grid, nodes, cap, clearance)
 
     disconnected = not diag.success
     gap = diag.unsupported_fraction >= cfg.uf_trigger or diag.severe

@@ -11,14 +11,20 @@ import time
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from mira.geometry import pairs_free
 from mira.planners.base import TimeBreakdown
-from mira.planners.mira_prm.guides import coarse_map, guide_cells, guide_samples, leg_guide
-from mira.planners.mira_prm.priors import build_priors
-from mira.planners.mira_prm.sampling import k_field, sample_weighted
+from mira.planners.mira_prm.fields import edt_sq_close, mark_near
+from mira.planners.mira_prm.guides import (
+    CoarseMap,
+    Guide,
+    coarse_free,
+    guide_cells,
+    guide_samples,
+    leg_guide,
+)
+from mira.planners.mira_prm.sampler import build_mission_priors
 
 if TYPE_CHECKING:
     from mira.planners.base import MapUpdate
@@ -31,15 +37,26 @@ def _delta_mask(shape: tuple[int, int], cells: np.ndarray) -> np.ndarray:
     return mask
 
 
-def _near(mask: np.ndarray, cells: np.ndarray, radius: float) -> np.ndarray:
-    """Cells within `radius` of `mask` (an EDT on the window around the cells only)."""
-    pad = int(np.ceil(radius)) + 1
-    lo = np.maximum(cells.min(axis=0) - pad, 0)
-    hi = np.minimum(cells.max(axis=0) + pad + 1, mask.shape)
-    out = np.zeros(mask.shape, dtype=bool)
-    window = mask[lo[0]:hi[0], lo[1]:hi[1]]
-    out[lo[0]:hi[0], lo[1]:hi[1]] = ndimage.distance_transform_edt(~window) <= radius
-    return out
+def _inside(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """The cells that lie on the grid."""
+    ok = (cells[:, 0] >= 0) & (cells[:, 0] < shape[0]) & (cells[:, 1] >= 0) & (
+        cells[:, 1] < shape[1])
+    return cells[ok]
+
+
+def _guide_touched(guide: Guide, touched: np.ndarray, factor: int) -> bool:
+    """Could the closure change this guide? Its coarse blocks (or, for a fine-grid guide, its
+    cells) meet a closed cell or a cell whose clearance changed. An infeasible leg stays so."""
+    if not guide.feasible:
+        return False
+    poly = guide.polyline
+    if not guide.coarse:
+        return bool(touched[tuple(_inside(guide_cells(guide), touched.shape).T)].any())
+    h, w = touched.shape
+    for r, c in (poly // factor).tolist():
+        if touched[r * factor:min((r + 1) * factor, h), c * factor:min((c + 1) * factor, w)].any():
+            return True
+    return False
 
 
 def apply_update(planner: MiraPRMPlanner, ses: Session, upd: MapUpdate,
@@ -72,7 +89,7 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
     t0 = time.perf_counter()
     cfg, rm = ses.cfg, ses.roadmap
     checks0 = rm.collision_checks
-    cells = np.asarray(upd.cells, dtype=np.int64).reshape(-1, 2)
+    cells = np.unique(np.asarray(upd.cells, dtype=np.int64).reshape(-1, 2), axis=0)
     grid = ses.grid.with_blocked(cells)
     delta = _delta_mask(grid.shape, cells)
     rm.grid = grid
@@ -103,43 +120,43 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
     alive_idx = np.flatnonzero(rm.alive)
     dist, _ = cKDTree(cells.astype(np.float64)).query(rm.cells[alive_idx].astype(np.float64))
     affected = np.union1d(alive_idx[dist <= r_rep], lost[rm.alive[lost]])
-    if len(affected):
-        rm.try_pairs(rm.knn_pairs(affected, ses.k_for(rm.cells[affected])))
 
     t_prior = time.perf_counter()
+    d2_changed = edt_sq_close(ses.d2, cells)
+    touched = np.zeros(grid.shape, dtype=bool)
+    touched[d2_changed[:, 0], d2_changed[:, 1]] = True
+    touched |= delta
     first_leg = upd.before_leg
     changed = []
-    crossed = np.zeros(grid.shape, dtype=bool)
-    cmap = coarse_map(grid, cfg.coarse_factor)
+    crossed_cells = []
+    cmap = CoarseMap(cfg.coarse_factor, coarse_free(grid.free, cfg.coarse_factor), ses.d2)
     for j in range(first_leg, len(ses.poses) - 1):
         old = ses.guides[j]
-        if old.feasible:
-            gc = guide_cells(old)
-            inside = (gc[:, 0] >= 0) & (gc[:, 0] < grid.height) & (gc[:, 1] >= 0) & (
-                gc[:, 1] < grid.width)
-            gc = gc[inside]
-            hit = delta[gc[:, 0], gc[:, 1]].any()
-        else:
-            hit = False
+        if not _guide_touched(old, touched, cfg.coarse_factor):
+            continue
+        hit = old.feasible and bool(delta[tuple(_inside(guide_cells(old), grid.shape).T)].any())
         new = leg_guide(grid, ses.poses[j], ses.poses[j + 1], cfg.coarse_factor, cmap=cmap)
         if hit or not np.array_equal(new.polyline, old.polyline):
             changed.append(j)
             ses.guides[j] = new
             ses.samples[j] = guide_samples(new, cfg.guide_spacing * ses.h)
             if hit and new.feasible:
-                ng = guide_cells(new)
-                crossed[ng[:, 0], ng[:, 1]] = True
-    ses.priors = build_priors(grid, ses.poses, ses.guides, cfg.priors)
-    ses.k_of_cell = k_field(ses.priors.g, cfg)
+                crossed_cells.append(guide_cells(new))
+    ses.priors = build_mission_priors(grid, ses.d2, ses.poses, ses.guides, cfg.priors)
     times.priors += time.perf_counter() - t_prior
+    if len(affected):
+        rm.try_pairs(rm.knn_pairs(affected, ses.k_for(rm.cells[affected])))
 
-    region = _near(delta, cells, r_rep)
-    if crossed.any():
-        region |= ndimage.distance_transform_edt(~crossed) <= ses.h
+    region = np.zeros(grid.shape, dtype=bool)
+    mark_near(region, cells, r_rep)
+    for gc in crossed_cells:
+        mark_near(region, gc, ses.h)
     region &= grid.free
     n_rep = min(cfg.repair_nodes, ses.remaining_budget())
-    reserved = rm.cells[rm.alive]
-    new_cells = sample_weighted(grid, ses.priors.p, reserved, n_rep, ses.rng, region=region)
+    taken = np.zeros(grid.shape, dtype=bool)
+    live = rm.cells[rm.alive]
+    taken[live[:, 0], live[:, 1]] = True
+    new_cells = ses.priors.draw(n_rep, ses.rng, taken, region=region)
     before = rm.n
     if len(new_cells):
         rm.insert_and_connect(new_cells, ses.k_for(new_cells))
