@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from mira.geometry import segment_free
+
 
 @njit(cache=True, nogil=True)
 def nearest(points: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -260,3 +262,122 @@ def incremental_knn_pairs(old_pts: np.ndarray, old_idx: np.ndarray, new_pts: np.
                 out[pos, 1] = best_i[m]
                 pos += 1
     return out[:pos]
+
+
+@njit(cache=True, nogil=True)
+def check_new_pairs(free: np.ndarray, cells: np.ndarray, pairs: np.ndarray, tested: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, int]:
+    """Collision-check the distinct unordered pairs not yet in `tested` (sorted lo << 32 | hi).
+
+    Returns (tested with the fresh keys merged in, the free pairs as (lo, hi) rows in key
+    order, number of checks made). Self-pairs are ignored.
+    """
+    n = pairs.shape[0]
+    keys = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        a, b = pairs[i, 0], pairs[i, 1]
+        if a == b:
+            continue
+        lo, hi = (a, b) if a < b else (b, a)
+        keys[m] = (lo << 32) | hi
+        m += 1
+    keys = np.sort(keys[:m])
+    fresh = np.empty(m, dtype=np.int64)
+    nf = 0
+    for i in range(m):
+        k = keys[i]
+        if i > 0 and k == keys[i - 1]:
+            continue
+        j = np.searchsorted(tested, k)
+        if j < tested.shape[0] and tested[j] == k:
+            continue
+        fresh[nf] = k
+        nf += 1
+    merged = np.empty(tested.shape[0] + nf, dtype=np.int64)
+    i = j = o = 0
+    while i < tested.shape[0] or j < nf:
+        if j >= nf or (i < tested.shape[0] and tested[i] < fresh[j]):
+            merged[o] = tested[i]
+            i += 1
+        else:
+            merged[o] = fresh[j]
+            j += 1
+        o += 1
+    edges = np.empty((nf, 2), dtype=np.int64)
+    ne = 0
+    for i in range(nf):
+        lo = fresh[i] >> 32
+        hi = fresh[i] & 0xFFFFFFFF
+        if segment_free(free, cells[lo, 0], cells[lo, 1], cells[hi, 0], cells[hi, 1]):
+            edges[ne, 0] = lo
+            edges[ne, 1] = hi
+            ne += 1
+    return merged, edges[:ne], nf
+
+
+@njit(cache=True, nogil=True)
+def build_csr(n: int, edges: np.ndarray, cells: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Symmetric CSR (indptr, neighbours sorted ascending, Euclidean weights) of an edge list."""
+    deg = np.zeros(n + 1, dtype=np.int64)
+    for e in range(edges.shape[0]):
+        deg[edges[e, 0] + 1] += 1
+        deg[edges[e, 1] + 1] += 1
+    for i in range(n):
+        deg[i + 1] += deg[i]
+    indptr = deg.copy()
+    fill = deg[:n].copy()
+    nb = np.empty(2 * edges.shape[0], dtype=np.int64)
+    for e in range(edges.shape[0]):
+        a, b = edges[e, 0], edges[e, 1]
+        nb[fill[a]] = b
+        fill[a] += 1
+        nb[fill[b]] = a
+        fill[b] += 1
+    wt = np.empty(2 * edges.shape[0], dtype=np.float64)
+    for v in range(n):
+        lo, hi = indptr[v], indptr[v + 1]
+        for i in range(lo + 1, hi):  # insertion sort: degrees are small
+            x = nb[i]
+            j = i - 1
+            while j >= lo and nb[j] > x:
+                nb[j + 1] = nb[j]
+                j -= 1
+            nb[j + 1] = x
+        for i in range(lo, hi):
+            dr = float(cells[v, 0] - cells[nb[i], 0])
+            dc = float(cells[v, 1] - cells[nb[i], 1])
+            wt[i] = np.sqrt(dr * dr + dc * dc)
+    return indptr, nb, wt
+
+
+@njit(cache=True, nogil=True)
+def support_stats(samples: np.ndarray, nodes: np.ndarray, h: float, rho_s: float, cap: float,
+                  q: float) -> tuple[np.ndarray, float, float, float]:
+    """Per-sample dn(u)/h and (S, Uf, quantile_q): the support terms of the diagnosis.
+
+    The quantile is numpy's default ('linear'); all three are 0 without samples and the
+    quantile is inf when a sample has no node at all.
+    """
+    k = samples.shape[0]
+    delta = nearest_distance(samples, nodes) / h
+    if k == 0:
+        return delta, 0.0, 0.0, 0.0
+    s = 0.0
+    unsup = 0
+    finite = True
+    for i in range(k):
+        s += min(delta[i], cap)
+        if delta[i] > rho_s:
+            unsup += 1
+        if not np.isfinite(delta[i]):
+            finite = False
+    quant = np.inf
+    if finite:
+        srt = np.sort(delta)
+        pos = q * (k - 1)
+        lo = int(np.floor(pos))
+        hi = min(lo + 1, k - 1)
+        quant = srt[lo] + (srt[hi] - srt[lo]) * (pos - lo)
+    return delta, s / k, unsup / k, quant

@@ -16,12 +16,14 @@ import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
 
-from mira.geometry import pairs_free
 from mira.grid.occupancy import OccupancyGrid
 from mira.heap import CLOSED, reconstruct, sift_down, sift_up
-from mira.planners.kernels import component_labels, incremental_knn_pairs
-
-_KEY = np.int64(1) << 32
+from mira.planners.kernels import (
+    build_csr,
+    check_new_pairs,
+    component_labels,
+    incremental_knn_pairs,
+)
 
 
 @njit(cache=True, nogil=True)
@@ -165,6 +167,13 @@ class Roadmap:
         """Number of resident nodes now."""
         return int(self.alive.sum())
 
+    @property
+    def node_at(self) -> np.ndarray:
+        """(H, W) index of the resident node at each cell, -1 where there is none (read-only)."""
+        view = self._at.view()
+        view.setflags(write=False)
+        return view
+
     def index_of(self, cell: tuple[int, int]) -> int | None:
         """Node index of a resident node at `cell`, else None."""
         r, c = int(cell[0]), int(cell[1])
@@ -234,28 +243,12 @@ class Roadmap:
 
         Returns the number of new edges.
         """
-        pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+        pairs = np.ascontiguousarray(np.asarray(pairs, dtype=np.int64).reshape(-1, 2))
         if len(pairs) == 0:
             return 0
-        lo = np.minimum(pairs[:, 0], pairs[:, 1])
-        hi = np.maximum(pairs[:, 0], pairs[:, 1])
-        keep = lo != hi
-        keys = np.unique(lo[keep] * _KEY + hi[keep])
-        if len(keys) == 0:
-            return 0
-        if len(self._tested):
-            at = np.searchsorted(self._tested, keys)
-            seen = self._tested[np.minimum(at, len(self._tested) - 1)] == keys
-            fresh = keys[~seen]
-        else:
-            fresh = keys
-        if len(fresh) == 0:
-            return 0
-        self._tested = np.sort(np.concatenate([self._tested, fresh]))
-        cand = np.column_stack([fresh // _KEY, fresh % _KEY])
-        ok = pairs_free(self.grid.free, self._cells, cand)
-        self.collision_checks += len(cand)
-        new = cand[ok]
+        self._tested, new, checks = check_new_pairs(self.grid.free, self._cells, pairs,
+                                                    self._tested)
+        self.collision_checks += int(checks)
         if len(new):
             self._edges = np.concatenate([self._edges, new])
             self._edge_alive = np.concatenate([self._edge_alive, np.ones(len(new), dtype=bool)])
@@ -329,22 +322,9 @@ class Roadmap:
     # ------------------------------------------------------------------ search
     def _graph(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._csr is None:
-            e = self.edge_array()
             n = self.n
             self._coords = self._cells[:n].astype(np.float64)  # for the A* heuristic
-            if len(e):
-                a = np.concatenate([e[:, 0], e[:, 1]])
-                b = np.concatenate([e[:, 1], e[:, 0]])
-                order = np.lexsort((b, a))
-                a, b = a[order], b[order]
-                d = (self._cells[a] - self._cells[b]).astype(np.float64)
-                w = np.sqrt((d * d).sum(axis=1))
-                indptr = np.zeros(n + 1, dtype=np.int64)
-                np.cumsum(np.bincount(a, minlength=n), out=indptr[1:])
-                self._csr = (indptr, b, w)
-            else:
-                self._csr = (np.zeros(n + 1, dtype=np.int64), np.empty(0, dtype=np.int64),
-                             np.empty(0, dtype=np.float64))
+            self._csr = build_csr(n, np.ascontiguousarray(self.edge_array()), self._cells)
         return self._csr
 
     def query(self, s: int, t: int) -> Query:

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mira.planners.kernels import nearest_distance, polyline_distance
+from mira.planners.kernels import nearest_distance, polyline_distance, support_stats
 
 
 @dataclass(frozen=True)
@@ -69,26 +69,6 @@ def nearest_node_distance(samples: np.ndarray, nodes: np.ndarray) -> np.ndarray:
     return nearest_distance(pts, nodes)
 
 
-def _quantile_linear(values: np.ndarray, q: float) -> float:
-    """numpy's default ('linear') quantile via a partial sort (np.quantile costs ~20x more)."""
-    n = len(values)
-    pos = q * (n - 1)
-    lo = int(np.floor(pos))
-    hi = min(lo + 1, n - 1)
-    part = np.partition(values, (lo, hi))
-    return float(part[lo] + (part[hi] - part[lo]) * (pos - lo))
-
-
-def _support_terms(delta: np.ndarray, cfg: DiagnoseConfig) -> tuple[float, float, float]:
-    """(S, Uf, Es) from the normalised sample distances; all 0 when there are no samples."""
-    if len(delta) == 0:
-        return 0.0, 0.0, 0.0
-    support = float(np.minimum(delta, cfg.support_cap).mean())
-    uf = float((delta > cfg.rho_s).mean())
-    q90 = _quantile_linear(delta, 0.9) if np.all(np.isfinite(delta)) else np.inf
-    return support, uf, max(0.0, q90 - 1.0)
-
-
 def _detour(success: bool, raw_length: float, guide_length: float,
             cfg: DiagnoseConfig) -> float:
     """Dt = max(0, L_raw / L_guide - 1) on success (0 for a zero guide length); dt_cap if failed."""
@@ -124,9 +104,11 @@ def diagnose(samples: np.ndarray, nodes: np.ndarray, h: float, *, success: bool,
     """
     if success and raw_path is None:
         raise ValueError("a successful query needs its raw_path")
-    samples = np.asarray(samples, dtype=np.float64).reshape(-1, 2)
-    delta = nearest_node_distance(samples, nodes) / float(h)
-    support, uf, es = _support_terms(delta, cfg)
+    samples = np.ascontiguousarray(np.asarray(samples, dtype=np.float64).reshape(-1, 2))
+    nodes = np.ascontiguousarray(np.asarray(nodes, dtype=np.float64).reshape(-1, 2))
+    delta, support, uf, q90 = support_stats(samples, nodes, float(h), cfg.rho_s,
+                                            cfg.support_cap, 0.9)
+    es = max(0.0, q90 - 1.0)
     if success:
         path_dist = point_polyline_distance(samples, raw_path)
         deviation = float(path_dist.mean() / h) if len(samples) else 0.0

@@ -246,13 +246,49 @@ def mission_guides(grid: OccupancyGrid, poses: np.ndarray, factor: int = 2,
     return [leg_guide(grid, poses[j], poses[j + 1], factor, cmap) for j in range(len(poses) - 1)]
 
 
-def _arc_points(poly: np.ndarray, positions: np.ndarray) -> np.ndarray:
-    """Points (n, 2) float at the given arc-length positions along a polyline."""
-    pts = poly.astype(np.float64)
-    seg = np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1))
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    return np.stack([np.interp(positions, cum, pts[:, 0]), np.interp(positions, cum, pts[:, 1])],
-                    axis=1)
+@njit(cache=True, nogil=True)
+def _resample(poly: np.ndarray, total: float, spacing: float) -> np.ndarray:
+    """Cells at arc lengths spacing, 2 spacing, ... < total along the polyline (its midpoint
+    when there is none), rounded half-to-even, consecutive duplicates dropped."""
+    n = int(np.floor(total / spacing)) if total > 0 else 0
+    pos = np.empty(max(n, 1), dtype=np.float64)
+    m = 0
+    for i in range(1, n + 1):
+        x = spacing * i
+        if x < total - 1e-9:
+            pos[m] = x
+            m += 1
+    if m == 0:
+        pos[0] = 0.5 * total
+        m = 1
+    k = poly.shape[0]
+    cum = np.zeros(k, dtype=np.float64)
+    for i in range(1, k):
+        dr = float(poly[i, 0] - poly[i - 1, 0])
+        dc = float(poly[i, 1] - poly[i - 1, 1])
+        cum[i] = cum[i - 1] + np.sqrt(dr * dr + dc * dc)
+    out = np.empty((m, 2), dtype=np.int64)
+    o = 0
+    seg = 0
+    for j in range(m):
+        x = pos[j]
+        if k == 1:
+            r, c = float(poly[0, 0]), float(poly[0, 1])
+        else:  # as np.interp: the last vertex with cum <= x starts the piece
+            while seg < k - 2 and cum[seg + 1] <= x:
+                seg += 1
+            span = cum[seg + 1] - cum[seg]
+            slope_r = (poly[seg + 1, 0] - poly[seg, 0]) / span if span > 0 else 0.0
+            slope_c = (poly[seg + 1, 1] - poly[seg, 1]) / span if span > 0 else 0.0
+            r = slope_r * (x - cum[seg]) + poly[seg, 0]
+            c = slope_c * (x - cum[seg]) + poly[seg, 1]
+        rr, cc = int(np.rint(r)), int(np.rint(c))
+        if o > 0 and out[o - 1, 0] == rr and out[o - 1, 1] == cc:
+            continue
+        out[o, 0] = rr
+        out[o, 1] = cc
+        o += 1
+    return out[:o]
 
 
 def guide_samples(guide: Guide, spacing: float) -> np.ndarray:
@@ -264,17 +300,8 @@ def guide_samples(guide: Guide, spacing: float) -> np.ndarray:
         raise ValueError(f"spacing must be > 0, got {spacing}")
     if not guide.feasible:
         return _EMPTY.copy()
-    poly, total = guide.polyline, guide.length
-    n = int(math.floor(total / spacing)) if total > 0 else 0
-    positions = spacing * np.arange(1, n + 1, dtype=np.float64)
-    positions = positions[positions < total - 1e-9]
-    if len(positions) == 0:
-        positions = np.array([0.5 * total])
-    if len(poly) == 1:
-        pts = np.repeat(poly.astype(np.float64), len(positions), axis=0)
-    else:
-        pts = _arc_points(poly, positions)
-    return dedupe_consecutive(np.rint(pts).astype(np.int64))
+    return _resample(np.ascontiguousarray(guide.polyline, dtype=np.int64), float(guide.length),
+                     float(spacing))
 
 
 def _small_segment_cells(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

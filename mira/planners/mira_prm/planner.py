@@ -148,6 +148,7 @@ class MiraPRMPlanner:
         place = evidence_aligned_refine(
             ses.grid, d, ses.samples[leg], ses.guides[leg].polyline, rm.cells[alive_idx], comp,
             int(pos[s]), int(pos[t]), ses.h, budget, ses.rng, ses.cfg.refine, ses.d2,
+            rm.node_at,
         )
         if len(place.cells) == 0:
             return 0, ()

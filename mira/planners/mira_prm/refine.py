@@ -133,6 +133,7 @@ class _Batch:
     nodes: np.ndarray
     cap: int
     clearance: np.ndarray | None = None  # any array ordered like the clearance (e.g. its square)
+    node_at: np.ndarray | None = None  # (H, W) node index per cell, -1 where none
     taken: set = field(default_factory=set)
     cells: list = field(default_factory=list)
     kinds: list = field(default_factory=list)
@@ -141,7 +142,8 @@ class _Batch:
     def __post_init__(self) -> None:
         """Index the existing nodes (rounded-cell set)."""
         self.nodes = np.ascontiguousarray(self.nodes, dtype=np.float64)
-        self.taken = {tuple(c) for c in np.rint(self.nodes).astype(np.int64).tolist()}
+        if self.node_at is None:
+            self.taken = {tuple(c) for c in np.rint(self.nodes).astype(np.int64).tolist()}
 
     @property
     def full(self) -> bool:
@@ -163,7 +165,8 @@ class _Batch:
     def add(self, cell: np.ndarray, kind: str, link: tuple[int, int] = _NO_LINK) -> bool:
         """Append a snapped cell unless the batch is full or the cell is a node or a pick."""
         key = (int(cell[0]), int(cell[1]))
-        if self.full or key in self.taken:
+        if self.full or key in self.taken or (self.node_at is not None
+                                              and self.node_at[key] >= 0):
             return False
         self.taken.add(key)
         self.cells.append(key)
@@ -290,7 +293,8 @@ def evidence_aligned_refine(grid: OccupancyGrid, diag: Diagnosis, samples: np.nd
                             guide: np.ndarray, nodes: np.ndarray, comp: np.ndarray, s_idx: int,
                             t_idx: int, h: float, budget: int, rng: np.random.Generator,
                             cfg: RefineConfig = RefineConfig(),
-                            clearance: np.ndarray | None = None) -> Placement:
+                            clearance: np.ndarray | None = None,
+                            node_at: np.ndarray | None = None) -> Placement:
     """Place at most min(budget, b_batch) new node cells where the diagnosis says they help.
 
     Stages run in the spec's priority order until the batch is full; the rng is used only by
@@ -305,7 +309,7 @@ def evidence_aligned_refine(grid: OccupancyGrid, diag: Diagnosis, samples: np.nd
     guide = _clean_guide(guide)
     nodes = np.asarray(nodes, dtype=np.float64).reshape(-1, 2)
     comp = np.asarray(comp, dtype=np.int64)
-    batch = _Batch(grid, nodes, cap, clearance)
+    batch = _Batch(grid, nodes, cap, clearance, node_at)
 
     disconnected = not diag.success
     gap = diag.unsupported_fraction >= cfg.uf_trigger or diag.severe
