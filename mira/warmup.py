@@ -29,6 +29,8 @@ def _kernels() -> None:
     greedy_shortcut(free, np.array([[0, 0], [1, 1], [2, 2]], dtype=np.int64))
     coords = np.array([[0.0, 0.0], [1.0, 1.0]])
     K.nearest(coords, coords)
+    K.nearest_distance(coords, coords)
+    K.nearest_index(coords, coords)
     K.polyline_distance(coords, coords)
     K.component_labels(2, np.array([[0, 1]], dtype=np.int64))
     cum = K.cumulative_arc(coords)
@@ -37,6 +39,7 @@ def _kernels() -> None:
     clearance = np.ones((4, 4))
     clearance.setflags(write=False)
     K.snap_cells(free, clearance, coords)
+    K.snap_cells(free, np.ones((4, 4), dtype=np.int64), coords)  # MIRA-PRM snaps on its EDT
     ids = np.array([0, 1], dtype=np.int64)
     K.incremental_knn_pairs(coords, ids, coords, ids + 2, ids + 1)
 
