@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 
 RESULTS_DIR = Path(os.environ.get("MIRA_BENCH_DIR", "results/bench"))
+SHARED = Path(os.environ.get("MIRA_SHARED", Path(__file__).resolve().parents[2] / "shared"))
+"""The read-only shared folder beside the checkout (as tests/_paths.py reads it)."""
 
 
 def best_of(fn: Callable[[], object], repeat: int = 5) -> float:

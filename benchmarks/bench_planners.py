@@ -14,10 +14,9 @@ from __future__ import annotations
 
 import statistics
 import zlib
-from pathlib import Path
 
 import numpy as np
-from _common import report
+from _common import SHARED, report
 
 from mira.evaluate import evaluate_mission
 from mira.grid.families import generate_map
@@ -28,7 +27,7 @@ from mira.warmup import warm_up
 from mira.workspace import ensure_manifest
 
 PATTERNS = ("cross-zone", "distributed", "clustered", "random")
-SHARED_MAPS = Path(__file__).resolve().parents[1].parent / "shared" / "maps" / "movingai"
+SHARED_MAPS = SHARED / "maps" / "movingai"
 LARGE = ("room/8room_000", "random/random512-10-0", "maze/maze512-4-0")
 
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mira.planners.kernels import nearest_distance, polyline_distance, support_stats
+from mira.planners.kernels import polyline_distance, support_stats
 
 
 @dataclass(frozen=True)
@@ -55,18 +55,6 @@ def point_polyline_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndar
     pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
     poly = np.ascontiguousarray(np.asarray(polyline, dtype=np.float64).reshape(-1, 2))
     return polyline_distance(pts, poly)
-
-
-def nearest_node_distance(samples: np.ndarray, nodes: np.ndarray) -> np.ndarray:
-    """Euclidean distance from each sample to its nearest roadmap node (inf without nodes).
-
-    Exact brute force in compiled code (roadmaps hold a few hundred nodes).
-    """
-    pts = np.ascontiguousarray(np.asarray(samples, dtype=np.float64).reshape(-1, 2))
-    if len(pts) == 0:
-        return np.zeros(0)
-    nodes = np.ascontiguousarray(np.asarray(nodes, dtype=np.float64).reshape(-1, 2))
-    return nearest_distance(pts, nodes)
 
 
 def _detour(success: bool, raw_length: float, guide_length: float,

@@ -17,9 +17,9 @@ import numpy as np
 from numba import njit
 
 from mira.astar_grid import astar, astar_search
-from mira.geometry import dedupe_consecutive, polyline_length, supercover_cells
+from mira.geometry import dedupe_consecutive, polyline_length
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners.mira_prm.fields import edt_sq
+from mira.planners.mira_prm.fields import edt_sq, leg_cells
 
 _EMPTY = np.empty((0, 2), dtype=np.int64)
 _EMPTY.setflags(write=False)
@@ -304,64 +304,28 @@ def guide_samples(guide: Guide, spacing: float) -> np.ndarray:
                      float(spacing))
 
 
-def _small_segment_cells(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Supercover cells of many short segments a[k] -> b[k] at once: (cells (n, 2), segment ids).
-
-    A cell of the segment's bounding box meets the segment iff its closed square meets the
-    line: 2 |dc (r - r0) - dr (c - c0)| <= |dr| + |dc| (the corners' cross products straddle 0).
-    """
-    lo, span = np.minimum(a, b), np.abs(b - a) + 1
-    sizes = span[:, 0] * span[:, 1]
-    seg = np.repeat(np.arange(len(a)), sizes)
-    local = np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes)
-    r = lo[seg, 0] + local // span[seg, 1]
-    c = lo[seg, 1] + local % span[seg, 1]
-    d = b - a
-    cross = d[seg, 1] * (r - a[seg, 0]) - d[seg, 0] * (c - a[seg, 1])
-    keep = 2 * np.abs(cross) <= np.abs(d[seg, 0]) + np.abs(d[seg, 1])
-    return np.stack([r[keep], c[keep]], axis=1), seg[keep]
-
-
-def _polylines_cells(
-    polys: Sequence[np.ndarray], max_box: int = 64
-) -> tuple[np.ndarray, np.ndarray]:
-    """Supercover cells of several polylines in one batch: (cells (n, 2), polyline ids).
-
-    Segments whose bounding box has at most `max_box` cells are rasterised vectorised; longer
-    ones go through the exact supercover walk of the collision model. Duplicates remain.
-    """
-    starts = [p[:-1] if len(p) > 1 else p for p in polys]
-    ends = [p[1:] if len(p) > 1 else p for p in polys]
-    owner = np.repeat(np.arange(len(polys)), [len(x) for x in starts])
-    if len(owner) == 0:
-        return _EMPTY.copy(), np.empty(0, dtype=np.int64)
-    a, b = np.concatenate(starts), np.concatenate(ends)
-    small = (np.abs(b - a) + 1).prod(axis=1) <= max_box
-    cells, seg = _small_segment_cells(a[small], b[small])
-    cell_parts, id_parts = [cells], [owner[small][seg]]
-    for k in np.flatnonzero(~small).tolist():
-        walk = supercover_cells(int(a[k, 0]), int(a[k, 1]), int(b[k, 0]), int(b[k, 1]))
-        cell_parts.append(walk)
-        id_parts.append(np.full(len(walk), owner[k], dtype=np.int64))
-    return np.concatenate(cell_parts), np.concatenate(id_parts)
+def stacked_polylines(guides: Sequence[Guide]) -> tuple[np.ndarray, np.ndarray]:
+    """The feasible guides' vertices back to back, and where each guide starts (n + 1 offsets)."""
+    polys = [g.polyline for g in guides if g.feasible]
+    starts = np.zeros(len(polys) + 1, dtype=np.int64)
+    np.cumsum([len(p) for p in polys], out=starts[1:])
+    stacked = np.concatenate(polys).astype(np.int64) if polys else _EMPTY.copy()
+    return np.ascontiguousarray(stacked), starts
 
 
 def guide_cells(guide: Guide) -> np.ndarray:
     """Unique cells (k, 2), row-major sorted, of the polyline's supercover (for the flow field)."""
     if not guide.feasible:
         return _EMPTY.copy()
-    cells, _ = _polylines_cells([guide.polyline])
-    width = int(cells[:, 1].max()) + 1
-    keys = np.unique(cells[:, 0] * width + cells[:, 1])
-    return np.stack([keys // width, keys % width], axis=1).astype(np.int64)
+    stacked, starts = stacked_polylines([guide])
+    h, w = (int(x) + 1 for x in stacked.max(axis=0))  # a supercover stays in its vertices' box
+    cells = leg_cells(stacked, starts, h, w, np.zeros((h, w), dtype=np.int32))
+    keys = np.sort(cells[:, 0] * w + cells[:, 1])
+    return np.stack([keys // w, keys % w], axis=1).astype(np.int64)
 
 
 def leg_counts(guides: Sequence[Guide], shape: tuple[int, int]) -> np.ndarray:
-    """K(x): how many legs' guide cells (supercover, unique per leg) include x; one batch."""
-    h, w = shape
-    polys = [g.polyline for g in guides if g.feasible]
-    cells, owner = _polylines_cells(polys)
-    inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
-    flat = cells[inside, 0] * w + cells[inside, 1]
-    keys = np.unique(owner[inside] * (h * w) + flat)
-    return np.bincount(keys % (h * w), minlength=h * w).reshape(h, w).astype(np.float64)
+    """K(x): how many legs' guide cells (supercover, unique per leg) include x."""
+    count = np.zeros(shape, dtype=np.int32)
+    leg_cells(*stacked_polylines(guides), shape[0], shape[1], count)
+    return count.astype(np.float64)

@@ -37,26 +37,17 @@ def _delta_mask(shape: tuple[int, int], cells: np.ndarray) -> np.ndarray:
     return mask
 
 
-def _inside(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """The cells that lie on the grid."""
-    ok = (cells[:, 0] >= 0) & (cells[:, 0] < shape[0]) & (cells[:, 1] >= 0) & (
-        cells[:, 1] < shape[1])
-    return cells[ok]
-
-
-def _guide_touched(guide: Guide, touched: np.ndarray, factor: int) -> bool:
+def _guide_touched(guide: Guide, touched: np.ndarray, touched_blocks: np.ndarray,
+                   factor: int) -> bool:
     """Could the closure change this guide? Its coarse blocks (or, for a fine-grid guide, its
-    cells) meet a closed cell or a cell whose clearance changed. An infeasible leg stays so."""
+    cells) hold a closed cell or a cell whose clearance changed. An infeasible leg stays so."""
     if not guide.feasible:
         return False
-    poly = guide.polyline
     if not guide.coarse:
-        return bool(touched[tuple(_inside(guide_cells(guide), touched.shape).T)].any())
-    h, w = touched.shape
-    for r, c in (poly // factor).tolist():
-        if touched[r * factor:min((r + 1) * factor, h), c * factor:min((c + 1) * factor, w)].any():
-            return True
-    return False
+        cells = guide_cells(guide)
+        return bool(touched[cells[:, 0], cells[:, 1]].any())
+    blocks = guide.polyline // factor
+    return bool(touched_blocks[blocks[:, 0], blocks[:, 1]].any())
 
 
 def apply_update(planner: MiraPRMPlanner, ses: Session, upd: MapUpdate,
@@ -123,18 +114,22 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
 
     t_prior = time.perf_counter()
     d2_changed = edt_sq_close(ses.d2, cells)
-    touched = np.zeros(grid.shape, dtype=bool)
+    touched = delta.copy()
     touched[d2_changed[:, 0], d2_changed[:, 1]] = True
-    touched |= delta
+    cmap = CoarseMap(cfg.coarse_factor, coarse_free(grid.free, cfg.coarse_factor), ses.d2)
+    touched_blocks = np.zeros(cmap.free.shape, dtype=bool)
+    for hit_cells in (cells, d2_changed):
+        touched_blocks[hit_cells[:, 0] // cfg.coarse_factor,
+                       hit_cells[:, 1] // cfg.coarse_factor] = True
     first_leg = upd.before_leg
     changed = []
     crossed_cells = []
-    cmap = CoarseMap(cfg.coarse_factor, coarse_free(grid.free, cfg.coarse_factor), ses.d2)
     for j in range(first_leg, len(ses.poses) - 1):
         old = ses.guides[j]
-        if not _guide_touched(old, touched, cfg.coarse_factor):
+        if not _guide_touched(old, touched, touched_blocks, cfg.coarse_factor):
             continue
-        hit = old.feasible and bool(delta[tuple(_inside(guide_cells(old), grid.shape).T)].any())
+        old_cells = guide_cells(old)
+        hit = bool(delta[old_cells[:, 0], old_cells[:, 1]].any())
         new = leg_guide(grid, ses.poses[j], ses.poses[j + 1], cfg.coarse_factor, cmap=cmap)
         if hit or not np.array_equal(new.polyline, old.polyline):
             changed.append(j)

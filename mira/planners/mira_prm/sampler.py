@@ -20,8 +20,8 @@ import numpy as np
 
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.mira_prm import fields as F
-from mira.planners.mira_prm.guides import Guide
-from mira.planners.mira_prm.priors import PRIOR_NAMES, PriorConfig
+from mira.planners.mira_prm.guides import Guide, stacked_polylines
+from mira.planners.mira_prm.priors import PRIOR_NAMES, PriorConfig, build_priors
 
 _EMPTY_CELLS = np.zeros((0, 2), dtype=np.int64)
 _NO_REGION = np.zeros((1, 1), dtype=np.bool_)
@@ -121,8 +121,6 @@ class MissionPriors:
 
     def dense_p(self) -> np.ndarray:
         """The mixture PMF on every cell, as this sampler draws it (for figures and fallbacks)."""
-        from mira.planners.mira_prm.priors import build_priors
-
         return build_priors(self.grid, self.poses, self.guides, self.cfg,
                             flow_max=self.flow_max if self.flow_max > 0 else None).p
 
@@ -141,11 +139,7 @@ def build_mission_priors(grid: OccupancyGrid, d2: np.ndarray, poses: np.ndarray,
     wcum = np.cumsum(wts)
     wcum[-1] = 1.0 + 1e-12  # a uniform in [0, 1) always finds an offset
     if on["mission_flow"]:
-        polys = [g.polyline for g in guides if g.feasible]
-        starts = np.zeros(len(polys) + 1, dtype=np.int64)
-        np.cumsum([len(p) for p in polys], out=starts[1:])
-        stacked = (np.ascontiguousarray(np.concatenate(polys), dtype=np.int64) if polys
-                   else _EMPTY_CELLS)
+        stacked, starts = stacked_polylines(guides)
         count = np.zeros((h, w), dtype=np.int32)
         flow_cells = F.leg_cells(stacked, starts, h, w, count)
         row_blur = F.row_blur(count, flow_cells, wts)
