@@ -44,6 +44,33 @@ def _kernels() -> None:
     K.incremental_knn_pairs(coords, ids, coords, ids + 2, ids + 1)
 
 
+def _refine_stages() -> None:
+    """Every EvidenceAlignedRefine stage with the argument types MIRA-PRM passes it."""
+    from dataclasses import replace
+
+    from mira.planners.mira_prm.diagnose import diagnose
+    from mira.planners.mira_prm.fields import edt_sq
+    from mira.planners.mira_prm.refine import evidence_aligned_refine
+    from mira.planners.roadmap import Roadmap
+
+    free = np.ones((12, 12), dtype=bool)
+    free[:, 6] = False
+    grid = OccupancyGrid(free, name="warm-up")
+    rm = Roadmap(grid, capacity=8)
+    rm.add_nodes(np.array([[2, 2], [9, 9], [2, 9]], dtype=np.int64))
+    samples = np.array([[2.0, 4.0], [2.0, 6.0], [5.0, 8.0]])
+    guide = np.array([[2.0, 2.0], [2.0, 9.0], [9.0, 9.0]])
+    nodes = rm.cells.astype(np.float64)
+    comp = np.array([0, 1, 1], dtype=np.int64)
+    base = diagnose(samples, nodes, 1.0, success=True, raw_path=nodes, raw_length=20.0,
+                    guide_length=14.0, expansions=3, n_nodes=3)
+    for d in (replace(base, success=False), base):
+        for g in (guide, guide[:0]):
+            evidence_aligned_refine(grid, d, samples, g, nodes, comp, 0, 1, 1.0, 8,
+                                    np.random.default_rng(0), clearance=edt_sq(grid.free),
+                                    node_at=rm.node_at)
+
+
 def _planners() -> None:
     """One tiny mission per registered planner, through a wall with a gap (so roadmap
     planners also refine and repair)."""
@@ -73,5 +100,6 @@ def warm_up() -> None:
     if _done:
         return
     _kernels()
+    _refine_stages()
     _planners()
     _done = True

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse import csr_matrix
@@ -99,3 +100,22 @@ def test_query_components_and_retire():
     assert rm.resident == 4 and rm.resident_max == 5
     assert all(1 not in e for e in rm.edge_array().tolist())
     assert rm.index_of((5, 6)) is None
+
+
+def test_add_nodes_keeps_input_order_and_reuses_resident_cells():
+    grid = OccupancyGrid(np.ones((8, 8), dtype=bool))
+    rm = Roadmap(grid, capacity=2)
+    first = rm.add_nodes(np.array([[1, 1], [2, 2]]))
+    ids = rm.add_nodes(np.array([[3, 3], [1, 1], [3, 3], [4, 4], [2, 2]]))
+    assert first.tolist() == [0, 1]
+    assert ids.tolist() == [2, 0, 2, 3, 1]
+    assert rm.cells.tolist() == [[1, 1], [2, 2], [3, 3], [4, 4]]
+    assert rm.resident == 4 and rm.resident_max == 4
+    rm.retire_nodes(np.array([0]))
+    assert rm.add_nodes(np.array([[1, 1]])).tolist() == [4]  # a retired cell is a new node
+
+
+def test_add_nodes_rejects_cells_outside_the_grid():
+    rm = Roadmap(OccupancyGrid(np.ones((4, 4), dtype=bool)))
+    with pytest.raises(IndexError):
+        rm.add_nodes(np.array([[0, 4]]))

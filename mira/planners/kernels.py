@@ -116,6 +116,33 @@ def component_labels(n: int, edges: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
+def add_cells(at: np.ndarray, cells: np.ndarray, alive: np.ndarray, n: int, new: np.ndarray
+              ) -> tuple[np.ndarray, int]:
+    """Append the cells of `new` not yet resident (first occurrence, in input order).
+
+    `at` (H, W) maps a cell to its node (-1: none), `cells`/`alive` are the node buffers with
+    room for every new cell. Returns each input's node index and the new node count.
+    """
+    ids = np.empty(new.shape[0], dtype=np.int64)
+    h, w = at.shape
+    flat = at.reshape(-1)
+    for i in range(new.shape[0]):
+        if not (0 <= new[i, 0] < h and 0 <= new[i, 1] < w):
+            raise IndexError("node cell outside the grid")
+        key = new[i, 0] * w + new[i, 1]
+        j = flat[key]
+        if j < 0:
+            j = n
+            flat[key] = j
+            cells[j, 0] = new[i, 0]
+            cells[j, 1] = new[i, 1]
+            alive[j] = True
+            n += 1
+        ids[i] = j
+    return ids, n
+
+
+@njit(cache=True, nogil=True)
 def snap_cells(free: np.ndarray, clearance: np.ndarray, pos: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray]:
     """Round, clip into the grid, then move each position to the max-clearance free cell of its

@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 from mira.grid.occupancy import OccupancyGrid
 from mira.heap import CLOSED, reconstruct, sift_down, sift_up
 from mira.planners.kernels import (
+    add_cells,
     build_csr,
     check_new_pairs,
     component_labels,
@@ -187,20 +188,10 @@ class Roadmap:
         cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
         if len(cells) == 0:
             return np.empty(0, dtype=np.int64)
-        flat = cells[:, 0] * self._at.shape[1] + cells[:, 1]
-        uniq, first, inverse = np.unique(flat, return_index=True, return_inverse=True)
-        ids = self._at.ravel()[uniq]
-        fresh = np.flatnonzero(ids < 0)
-        fresh = fresh[np.argsort(first[fresh], kind="stable")]  # new nodes in input order
-        while self.n + len(fresh) > len(self._cells):
+        while self.n + len(cells) > len(self._cells):
             self._grow()
-        new_ids = np.arange(self.n, self.n + len(fresh))
-        ids[fresh] = new_ids
-        self._cells[new_ids] = cells[first[fresh]]
-        self._alive[new_ids] = True
-        self._at.ravel()[uniq[fresh]] = new_ids
-        self.n += len(fresh)
-        out = ids[inverse.reshape(-1)]
+        out, self.n = add_cells(self._at, self._cells, self._alive, self.n,
+                                np.ascontiguousarray(cells))
         self.resident_max = max(self.resident_max, self.resident)
         self._tree = None
         self._csr = None

@@ -154,12 +154,10 @@ class MiraPRMPlanner:
             return 0, ()
         before = rm.n
         new = rm.insert_and_connect(place.cells, ses.k_for(place.cells))
-        links = place.bridge_links
-        extra = []
-        for i, (a, b) in zip(new.tolist(), links.tolist(), strict=True):
-            extra += [(i, alive_idx[x]) for x in (a, b) if x >= 0]
-        if extra:
-            rm.try_pairs(np.asarray(extra, dtype=np.int64))
+        links = place.bridge_links.reshape(-1)  # per new node: (comp(s) link, comp(t) link)
+        linked = links >= 0
+        if linked.any():
+            rm.try_pairs(np.column_stack([np.repeat(new, 2)[linked], alive_idx[links[linked]]]))
         added = rm.n - before
         ses.refined.extend(range(before, rm.n))
         return added, place.kinds

@@ -8,24 +8,22 @@ max-clearance free cell of its 3x3 neighbourhood; duplicates and existing nodes 
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners.kernels import (
-    cumulative_arc,
-    nearest_distance,
-    nearest_index,
-    points_at_arc,
-    project_arc,
-    snap_cells,
-)
+from mira.planners.kernels import snap_cells
 from mira.planners.mira_prm.diagnose import Diagnosis
+from mira.planners.mira_prm.placement import (
+    SEPARATED,
+    SPARSE,
+    stage_bridges,
+    stage_distributed,
+    stage_ranked,
+)
 
-KINDS = ("bridge", "sparse", "separated", "distributed")
-_NO_LINK = (-1, -1)
+KINDS = ("bridge", "sparse", "separated", "distributed")  # placement.py kind codes 0-3
 
 
 @dataclass(frozen=True)
@@ -94,195 +92,21 @@ def _clean_guide(guide: np.ndarray) -> np.ndarray:
     """The guide as float (k, 2) without consecutive duplicate vertices."""
     g = np.asarray(guide, dtype=np.float64).reshape(-1, 2)
     if len(g) < 2:
-        return g
+        return np.ascontiguousarray(g)
     keep = np.r_[True, np.any(np.diff(g, axis=0) != 0.0, axis=1)]
-    return g[keep]
-
-
-def _cumulative_arc(guide: np.ndarray) -> np.ndarray:
-    """Arc length at each guide vertex (first is 0)."""
-    if len(guide) == 0:
-        return np.zeros(0)
-    return cumulative_arc(np.ascontiguousarray(guide, dtype=np.float64))
-
-
-def _points_at_arc(guide: np.ndarray, cum: np.ndarray,
-                   arc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Positions and unit normals of the guide at the given arc lengths (clipped to [0, L])."""
-    arc = np.ascontiguousarray(np.asarray(arc, dtype=np.float64).reshape(-1))
-    return points_at_arc(np.ascontiguousarray(guide, dtype=np.float64), cum, arc)
-
-
-def _project_arc(guide: np.ndarray, cum: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Arc length of the closest guide point to each point, made non-decreasing along the list."""
-    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
-    if len(pts) == 0 or len(guide) < 2:
-        return np.zeros(len(pts))
-    return project_arc(np.ascontiguousarray(guide, dtype=np.float64), cum, pts)
-
-
-# --------------------------------------------------------------------------------------------
-# the batch being filled
-
-
-@dataclass
-class _Batch:
-    """Mutable state while filling one placement: picks so far and the existing-node index."""
-
-    grid: OccupancyGrid
-    nodes: np.ndarray
-    cap: int
-    clearance: np.ndarray | None = None  # any array ordered like the clearance (e.g. its square)
-    node_at: np.ndarray | None = None  # (H, W) node index per cell, -1 where none
-    taken: set = field(default_factory=set)
-    cells: list = field(default_factory=list)
-    kinds: list = field(default_factory=list)
-    links: list = field(default_factory=list)
-
-    def __post_init__(self) -> None:
-        """Index the existing nodes (rounded-cell set)."""
-        self.nodes = np.ascontiguousarray(self.nodes, dtype=np.float64)
-        if self.node_at is None:
-            self.taken = {tuple(c) for c in np.rint(self.nodes).astype(np.int64).tolist()}
-
-    @property
-    def full(self) -> bool:
-        """True once the batch holds `cap` cells."""
-        return len(self.cells) >= self.cap
-
-    def node_distances(self, cells: np.ndarray) -> np.ndarray:
-        """Distance from each cell to the nearest existing node (inf without nodes)."""
-        if len(self.nodes) == 0 or len(cells) == 0:
-            return np.full(len(cells), math.inf)
-        return nearest_distance(_f64(cells), self.nodes)
-
-    def pick_distance(self, cell: np.ndarray) -> float:
-        """Distance from a cell to the nearest cell already picked in this batch."""
-        if not self.cells:
-            return math.inf
-        return float(np.hypot(*(np.asarray(self.cells) - cell).T).min())
-
-    def add(self, cell: np.ndarray, kind: str, link: tuple[int, int] = _NO_LINK) -> bool:
-        """Append a snapped cell unless the batch is full or the cell is a node or a pick."""
-        key = (int(cell[0]), int(cell[1]))
-        if self.full or key in self.taken or (self.node_at is not None
-                                              and self.node_at[key] >= 0):
-            return False
-        self.taken.add(key)
-        self.cells.append(key)
-        self.kinds.append(kind)
-        self.links.append(link)
-        return True
-
-    def placement(self) -> Placement:
-        """Freeze the batch into a Placement."""
-        if not self.cells:
-            return empty_placement()
-        return Placement(np.asarray(self.cells, np.int64).reshape(-1, 2), tuple(self.kinds),
-                         np.asarray(self.links, np.int64).reshape(-1, 2))
-
-
-# --------------------------------------------------------------------------------------------
-# the four evidence types
+    return np.ascontiguousarray(g[keep])
 
 
 def _f64(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(-1, 2))
 
 
-def _bridge_positions(samples: np.ndarray, guide: np.ndarray, nodes_a: np.ndarray,
-                      nodes_b: np.ndarray,
-                      h: float, b: int, rho_s: float) -> np.ndarray:
-    """Evenly spaced anchors on the guide arc between the last A- and first B-supported sample."""
-    cum = _cumulative_arc(guide)
-    arcs = _project_arc(guide, cum, samples)
-    radius = rho_s * h
-    pts = _f64(samples)
-    sup_a = np.flatnonzero(nearest_distance(pts, nodes_a) <= radius) if len(pts) else []
-    sup_b = np.flatnonzero(nearest_distance(pts, nodes_b) <= radius) if len(pts) else []
-    arc_a = arcs[sup_a[-1]] if len(sup_a) else 0.0  # s itself is an A node
-    arc_b = arcs[sup_b[0]] if len(sup_b) else cum[-1]  # t itself is a B node
-    lo, hi = min(arc_a, arc_b), max(arc_a, arc_b)
-    n = min(b, math.ceil((hi - lo) / (h / 2.0)) + 1)
-    return _points_at_arc(guide, cum, np.linspace(lo, hi, n))[0]
-
-
-def _fallback_bridge_positions(nodes_a: np.ndarray, nodes_b: np.ndarray, h: float,
-                               b: int) -> np.ndarray:
-    """No guide: midpoints of n equal pieces of the segment between the closest A-B node pair."""
-    dist, j = nearest_distance(nodes_a, nodes_b), nearest_index(nodes_a, nodes_b)
-    i = int(np.argmin(dist))
-    pa, pb = nodes_a[i], nodes_b[int(j[i])]
-    n = min(b, max(1, math.ceil(float(dist[i]) / (h / 2.0))))
-    frac = (np.arange(n) + 0.5) / n
-    return pa + frac[:, None] * (pb - pa)
-
-
-def _add_bridges(batch: _Batch, samples: np.ndarray, guide: np.ndarray, comp: np.ndarray,
-                 s_idx: int, t_idx: int, h: float, cfg: RefineConfig) -> None:
-    """Priority 1: deterministic bridge anchors between comp(s) and comp(t) (none if equal)."""
-    if comp[s_idx] == comp[t_idx]:
-        return
-    idx_a = np.flatnonzero(comp == comp[s_idx])
-    idx_b = np.flatnonzero(comp == comp[t_idx])
-    nodes_a, nodes_b = _f64(batch.nodes[idx_a]), _f64(batch.nodes[idx_b])
-    if len(guide):
-        pos = _bridge_positions(samples, guide, nodes_a, nodes_b, h, batch.cap, cfg.rho_s)
-    else:
-        pos = _fallback_bridge_positions(nodes_a, nodes_b, h, batch.cap)
-    snapped, keep = snap_with_mask(batch.grid, pos, batch.clearance)
-    cells = snapped[keep]
-    if len(cells) == 0:
-        return
-    near_a = idx_a[nearest_index(_f64(cells), nodes_a)]
-    near_b = idx_b[nearest_index(_f64(cells), nodes_b)]
-    for cell, a, b in zip(cells, near_a.tolist(), near_b.tolist(), strict=True):
-        batch.add(cell, "bridge", (a, b))
-
-
-def _add_nms(batch: _Batch, samples: np.ndarray, order: np.ndarray, kind: str,
-             min_dist: float) -> None:
-    """Greedy NMS over ordered samples: keep cells >= min_dist from picks and existing nodes."""
-    snapped, keep = snap_with_mask(batch.grid, samples[order], batch.clearance)
-    cells = snapped[keep]
-    far = batch.node_distances(cells) >= min_dist
-    for cell in cells[far]:
-        if batch.full:
-            return
-        if batch.pick_distance(cell) >= min_dist:
-            batch.add(cell, kind)
-
-
-def _add_sparse(batch: _Batch, diag: Diagnosis, samples: np.ndarray, h: float,
-                cfg: RefineConfig) -> None:
-    """Priority 2: guide samples with delta_u > rho_s, by delta_u descending, with NMS."""
-    idx = np.flatnonzero(diag.delta > cfg.rho_s)
-    order = idx[np.argsort(-diag.delta[idx], kind="stable")]
-    _add_nms(batch, samples, order, "sparse", cfg.nms * h)
-
-
-def _add_separated(batch: _Batch, diag: Diagnosis, samples: np.ndarray, h: float,
-                   cfg: RefineConfig) -> None:
-    """Priority 3: samples > sep_dist*h from the path, by distance (then delta_u) descending."""
-    idx = np.flatnonzero(diag.path_dist > cfg.sep_dist * h)
-    order = idx[np.lexsort((idx, -diag.delta[idx], -diag.path_dist[idx]))]
-    _add_nms(batch, samples, order, "separated", cfg.nms * h)
-
-
-def _add_distributed(batch: _Batch, guide: np.ndarray, h: float, rng: np.random.Generator,
-                     cfg: RefineConfig) -> None:
-    """Priority 4: guide points at arc fractions (i+0.5)/b, jittered along the local normal."""
-    if len(guide) == 0:
-        return
-    cum = _cumulative_arc(guide)
-    frac = (np.arange(batch.cap) + 0.5) / batch.cap
-    pos, normal = _points_at_arc(guide, cum, frac * cum[-1])
-    shift = rng.uniform(-h / 4.0, h / 4.0, size=batch.cap)
-    snapped, keep = snap_with_mask(batch.grid, pos + shift[:, None] * normal,
-                                   batch.clearance)
-    cells = snapped[keep]
-    for cell in cells[batch.node_distances(cells) >= cfg.detour_drop * h]:
-        batch.add(cell, "distributed")
+def _node_index(shape: tuple[int, int], nodes: np.ndarray) -> np.ndarray:
+    """(H, W) index of the node at each cell (rounded positions), -1 where none."""
+    at = np.full(shape, -1, dtype=np.int64)
+    cells = np.rint(nodes).astype(np.int64)
+    at[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
+    return at
 
 
 # --------------------------------------------------------------------------------------------
@@ -303,24 +127,39 @@ def evidence_aligned_refine(grid: OccupancyGrid, diag: Diagnosis, samples: np.nd
     cap = min(int(budget), cfg.b_batch)
     if cap <= 0:
         return empty_placement()
-    samples = np.asarray(samples, dtype=np.float64).reshape(-1, 2)
-    if len(diag.delta) != len(samples) or len(diag.path_dist) != len(samples):
+    samples = _f64(samples)
+    delta = np.ascontiguousarray(diag.delta, dtype=np.float64)
+    path_dist = np.ascontiguousarray(diag.path_dist, dtype=np.float64)
+    if len(delta) != len(samples) or len(path_dist) != len(samples):
         raise ValueError("diagnosis and samples disagree on the number of guide samples")
     guide = _clean_guide(guide)
-    nodes = np.asarray(nodes, dtype=np.float64).reshape(-1, 2)
-    comp = np.asarray(comp, dtype=np.int64)
-    batch = _Batch(grid, nodes, cap, clearance, node_at)
+    nodes = _f64(nodes)
+    comp = np.ascontiguousarray(comp, dtype=np.int64)
+    free = grid.free
+    clear = grid.clearance if clearance is None else clearance
+    at = _node_index(grid.shape, nodes) if node_at is None else node_at
+    out = np.zeros((cap, 2), dtype=np.int64)
+    kinds = np.zeros(cap, dtype=np.int64)
+    links = np.full((cap, 2), -1, dtype=np.int64)
+    n = 0
 
     disconnected = not diag.success
     gap = diag.unsupported_fraction >= cfg.uf_trigger or diag.severe
     deviated = diag.deviation >= cfg.dev_trigger
     detour = diag.detour >= cfg.dt_trigger
     if disconnected:
-        _add_bridges(batch, samples, guide, comp, s_idx, t_idx, h, cfg)
-    if gap and not batch.full:
-        _add_sparse(batch, diag, samples, h, cfg)
-    if deviated and not batch.full:
-        _add_separated(batch, diag, samples, h, cfg)
-    if (detour or not (disconnected or gap or deviated)) and not batch.full:
-        _add_distributed(batch, guide, h, rng, cfg)
-    return batch.placement()
+        n = stage_bridges(free, clear, at, samples, guide, nodes, comp, s_idx, t_idx, h,
+                          cfg.rho_s, out, kinds, links, n)
+    if gap and n < cap:
+        n = stage_ranked(free, clear, at, samples, nodes, delta, np.zeros(len(delta)),
+                         cfg.rho_s, SPARSE, cfg.nms * h, out, kinds, links, n)
+    if deviated and n < cap:
+        n = stage_ranked(free, clear, at, samples, nodes, path_dist, delta, cfg.sep_dist * h,
+                         SEPARATED, cfg.nms * h, out, kinds, links, n)
+    if (detour or not (disconnected or gap or deviated)) and n < cap and len(guide):
+        shift = rng.uniform(-h / 4.0, h / 4.0, size=cap)
+        n = stage_distributed(free, clear, at, guide, nodes, shift, cfg.detour_drop * h, out,
+                              kinds, links, n)
+    if n == 0:
+        return empty_placement()
+    return Placement(out[:n], tuple(KINDS[k] for k in kinds[:n]), links[:n])

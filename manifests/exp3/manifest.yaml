@@ -1,0 +1,27 @@
+# MIRA frozen manifest, written by `mira freeze`. Do not edit: `mira validate`
+# detects any change (manifest_sha256 is the SHA-256 of the text above its line).
+format: 1
+experiment: exp3
+generator_version: '1'
+mira_version: 0.1.0
+protocol:
+  deadline_s: 60.0
+  par_factor: 2.0
+  seeds_per_unit: null
+  resamples: 10000
+counts:
+  maps: 1
+  missions: 50
+  run_keys: 25200
+  expected_records: 25200
+summary:
+  conditions: [ceiling-100, ceiling-150, ceiling-250, ceiling-40, ceiling-400, ceiling-70]
+  algorithms: [hg-prm, le-hg-prm, mira-prm, mission-static, prm, prm-star, structure-prm]
+  profiles: [default]
+  node_ceilings: [40, 70, 100, 150, 250, 400, null]
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
+files:
+  maps.parquet: dc57f183362d9cc719046753512b99bcb5dd803d14aeb511d7b485be6dcdc7e6
+  missions.parquet: 4f79e793762a1d63b269e48ffe47197785b20c51a0bfa1bfe0895c40eb9128f8
+  runs.parquet: 0dfa1606e9a56593da8657135a421201a3e14adf1384eab57a98831d4b79dc8f
+manifest_sha256: 5c7bacf8b3bf2f067b65f3e7c7148b6990f19db3f2b85f7cfa80b4cb70c8a1f1
