@@ -195,13 +195,14 @@ ResultsDirOpt = Annotated[Path, typer.Option("--results-dir", help="Folder of ru
 
 @app.command("list")
 def list_cmd(experiments_dir: ExperimentsDirOpt = Path("experiments")) -> None:
-    """List the experiment definitions with their run-key and record counts."""
+    """List the experiment definitions: run keys, records and the measured run time."""
     from mira.experiments import list_experiments
 
     rows = list_experiments(experiments_dir)
-    typer.echo(f"{'experiment':14s} {'run keys':>9s} {'records':>9s}  title")
-    for name, title, keys, records in rows:
-        typer.echo(f"{name:14s} {keys:9,d} {records:9,d}  {title}")
+    typer.echo(f"{'experiment':14s} {'run keys':>9s} {'records':>9s}  {'run time':14s}  title")
+    for r in rows:
+        typer.echo(f"{r.name:14s} {r.run_keys:9,d} {r.records:9,d}  {r.runtime or '-':14s}  "
+                   f"{r.title}")
 
 
 @app.command("freeze")

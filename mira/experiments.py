@@ -38,8 +38,8 @@ from mira.planners.registry import get_spec, make_planner
 DEFAULT_DIR = Path("experiments")
 DEFAULT_SIZE = (96, 128)
 
-_TOP_KEYS = ("title", "factor", "notes", "analysis", "protocol", "maps", "missions", "seeds",
-             "algorithms", "sequence", "conditions")
+_TOP_KEYS = ("title", "factor", "notes", "runtime", "analysis", "protocol", "maps", "missions",
+             "seeds", "algorithms", "sequence", "conditions")
 _TOP_REQUIRED = ("title", "factor", "protocol", "maps", "missions", "seeds", "conditions")
 _PROTOCOL_KEYS = ("deadline_s", "par_factor", "seeds_per_unit", "resamples")
 _MAPS_KEYS = ("size", "families", "files")
@@ -121,6 +121,8 @@ class Definition:
     sequence: Sequence
     conditions: tuple[Condition, ...]
     notes: str = ""
+    runtime: str = ""
+    """How long `mira run` took, as measured (free text, shown by `mira list`)."""
     analysis: str = ""
     """Which paper analysis `mira analyze` applies (e.g. exp9 for a frozen-holdout-style
     study on one's own maps); empty: the one named like the file."""
@@ -645,6 +647,7 @@ def _parse(path: Path) -> Definition:
         maps=maps, missions=plan, seeds=seeds, sequence=sequence,
         conditions=_parse_conditions(ctx, doc, plan, maps, sequence, seeds),
         notes=str(doc.get("notes") or ""),
+        runtime=_text(ctx, doc["runtime"], "runtime") if "runtime" in doc else "",
         analysis=_text(ctx, doc["analysis"], "analysis") if "analysis" in doc else "")
 
 
@@ -748,11 +751,23 @@ def load_design(name_or_path: str, experiments_dir: Path = DEFAULT_DIR) -> Desig
     return expand(load_definition(name_or_path, experiments_dir))
 
 
-def list_experiments(experiments_dir: Path = DEFAULT_DIR) -> list[tuple[str, str, int, int]]:
-    """(name, title, run keys, expected records) of every definition, sorted by name."""
+@dataclass(frozen=True)
+class Listing:
+    """One line of `mira list`."""
+
+    name: str
+    title: str
+    run_keys: int
+    records: int
+    runtime: str
+
+
+def list_experiments(experiments_dir: Path = DEFAULT_DIR) -> list[Listing]:
+    """Every definition's name, title, run keys, expected records and measured run time."""
     out = []
     for path in sorted(Path(experiments_dir).glob("*.yaml"), key=lambda p: p.stem):
         defn = _parse(path)
         design = expand(defn)
-        out.append((defn.name, defn.title, len(design.runs), design.expected_records))
+        out.append(Listing(defn.name, defn.title, len(design.runs), design.expected_records,
+                           defn.runtime))
     return out

@@ -49,7 +49,8 @@ def _refine_stages() -> None:
     from dataclasses import replace
 
     from mira.planners.mira_prm.diagnose import diagnose
-    from mira.planners.mira_prm.fields import edt_sq
+    from mira.planners.mira_prm.fields import edt_sq, mark_near
+    from mira.planners.mira_prm.placement import guide_chain
     from mira.planners.mira_prm.refine import evidence_aligned_refine
     from mira.planners.roadmap import Roadmap
 
@@ -69,6 +70,10 @@ def _refine_stages() -> None:
             evidence_aligned_refine(grid, d, samples, g, nodes, comp, 0, 1, 1.0, 8,
                                     np.random.default_rng(0), clearance=edt_sq(grid.free),
                                     node_at=rm.node_at)
+    poly = guide.astype(np.int64)
+    poly.setflags(write=False)  # guides are read-only
+    chain = guide_chain(grid.free, poly, 8)  # the anytime profile's rounds
+    mark_near(np.zeros(grid.shape, dtype=bool), chain, 2.0)
 
 
 def _planners() -> None:

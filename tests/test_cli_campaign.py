@@ -50,7 +50,8 @@ def test_freeze_validate_run_validate_export(capsys, dirs, tmp_path):
 
 
 def test_committed_manifests_match_their_definitions(capsys):
-    for exp in ("exp9", "smoke", "smoke-exp2", "smoke-exp5", "smoke-exp8"):
+    for exp in ("exp9", "smoke", "smoke-exp2", "smoke-exp5", "smoke-exp8", "movingai",
+                "smoke-movingai"):
         code, out, _ = run(["validate", exp, "--experiments-dir", REPO / "experiments",
                             "--manifests-dir", REPO / "manifests", "--results-dir",
                             REPO / "no-such-results"], capsys)

@@ -105,13 +105,14 @@ def test_smoke_is_exp9_in_miniature(designs):
 
 def test_list_experiments_lists_every_file():
     rows = list_experiments(EXP_DIR)
-    names = [r[0] for r in rows]
+    names = [r.name for r in rows]
     assert names == sorted(names)
     assert set(names) == {p.stem for p in EXP_DIR.glob("*.yaml")}
-    by_name = {r[0]: r for r in rows}
+    by_name = {r.name: r for r in rows}
     for name, (keys, records) in COUNTS.items():
-        assert by_name[name][2:] == (keys, records)
-        assert by_name[name][1].startswith(f"Exp.{name[3:]}")
+        assert (by_name[name].run_keys, by_name[name].records) == (keys, records)
+        assert by_name[name].title.startswith(f"Exp.{name[3:]}")
+    assert by_name["movingai"].run_keys == 6400
 
 
 # --------------------------------------------------------------------- ids and determinism

@@ -21,8 +21,10 @@ from mira.analysis.exp6 import analyze_exp6
 from mira.analysis.exp7 import analyze_exp7
 from mira.analysis.exp8 import analyze_exp8
 from mira.analysis.exp9 import Settings, analyze_exp9
+from mira.analysis.movingai import analyze_movingai
 from mira.analysis.tables import RecordCounter, Table, to_text, write_table
 from mira.errors import InputError
+from mira.planners.base import DEFAULT_PROFILE
 from mira.protocol import DEADLINE_S, PAR_FACTOR
 
 Analysis = Callable[[pd.DataFrame, Settings, Path], tuple[list[Table], list[Path]]]
@@ -33,7 +35,8 @@ ANALYSES: dict[str, Analysis] = {"exp9": analyze_exp9, "smoke": analyze_exp9,
                                  "exp4": analyze_exp4, "exp5": analyze_exp5,
                                  "exp6": analyze_exp6, "exp8": analyze_exp8,
                                  "smoke-exp2": analyze_exp2, "smoke-exp5": analyze_exp5,
-                                 "smoke-exp8": analyze_exp8}
+                                 "smoke-exp8": analyze_exp8, "movingai": analyze_movingai,
+                                 "smoke-movingai": analyze_movingai}
 """Experiment name -> its analysis (the smoke manifests are miniature Exp.9, 2, 5 and 8)."""
 
 
@@ -60,6 +63,22 @@ class AnalysisResult:
         parts = [to_text(t) for t in self.tables]
         parts.append("figures:\n" + "".join(f"  {p}\n" for p in self.figures))
         return "\n".join(parts)
+
+
+def method_labels(records: pd.DataFrame) -> pd.DataFrame:
+    """Records whose ``algorithm`` names the method: ``algorithm:profile`` for a non-default
+    profile of an algorithm that the records hold under more than one profile (a profile then
+    is a method of its own, e.g. ``mira-prm:anytime`` beside ``mira-prm``)."""
+    if "profile" not in records.columns or records.empty:
+        return records
+    prof = records["profile"].astype(str)
+    several = records.groupby("algorithm")["profile"].transform("nunique") > 1
+    rename = several & (prof != DEFAULT_PROFILE)
+    if not rename.any():
+        return records
+    algs = records["algorithm"].astype(str).where(~rename,
+                                                  records["algorithm"].astype(str) + ":" + prof)
+    return records.assign(algorithm=algs)
 
 
 def _spec_row(key: Any) -> dict:
@@ -137,7 +156,7 @@ def analyze(experiment: str, records: pd.DataFrame, protocol: Any = None,
     settings = _settings(protocol, resamples, seed, counter)
     out = Path(out_dir)
     (out / "figures").mkdir(parents=True, exist_ok=True)
-    tables, figs = analysis(records, settings, out / "figures")
+    tables, figs = analysis(method_labels(records), settings, out / "figures")
     files = [p for t in tables for p in write_table(t, out / "tables")]
     expected = None if counter.expected is None else len(counter.expected)
     missing = 0 if expected is None else expected - counter.present

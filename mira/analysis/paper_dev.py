@@ -28,7 +28,14 @@ DEV_LABELS: dict[str, str] = {
 
 
 def label(name: str) -> str:
-    """The paper's name of an algorithm, variant or method (the record name when unknown)."""
+    """The paper's name of an algorithm, variant or method (the record name when unknown).
+
+    A method ``algorithm:profile`` (a non-default profile compared beside the default) is
+    ``Name (profile)``.
+    """
+    if ":" in name:
+        base, profile = name.split(":", 1)
+        return f"{label(base)} ({profile})"
     return DEV_LABELS.get(name, paper.label(name))
 
 

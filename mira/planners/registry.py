@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from mira.errors import InputError
 from mira.planners.astar import AStarPlanner
-from mira.planners.base import Planner
+from mira.planners.base import DEFAULT_PROFILE, Planner
 from mira.planners.hg_prm import HGPRMPlanner
 from mira.planners.iapf import IAPFPlanner
 from mira.planners.le_hg_prm import LE_HG_PRM_PROFILES, LEHGPRMPlanner
@@ -17,7 +17,9 @@ from mira.planners.mira_prm.planner import MiraPRMPlanner
 from mira.planners.prm import PRMPlanner, PRMRebuildPlanner
 from mira.planners.rrt import MMDRRTPlanner, RRTPlanner, RRTStarParams, RRTStarPlanner
 
-DEFAULT_PROFILE = "default"
+ANYTIME_PROFILE = "anytime"
+"""MIRA-PRM beyond the paper: an unsolved leg keeps refining until solved, out of nodes or out
+of time, and connects with at least PRM*'s k (see MiraConfig.anytime)."""
 
 
 @dataclass(frozen=True)
@@ -82,10 +84,14 @@ def apply_overrides(planner: Planner, overrides: dict, algorithm: str) -> None:
 
 
 def _mira_profiles(name: str, config) -> dict[str, Callable[[], Planner]]:
-    return {
+    profiles = {
         DEFAULT_PROFILE: lambda: MiraPRMPlanner(name, config, repair="local"),
         "full-rebuild": lambda: MiraPRMPlanner(name, config, repair="rebuild"),
     }
+    if config.feedback:
+        profiles[ANYTIME_PROFILE] = lambda: MiraPRMPlanner(
+            name, dataclasses.replace(config, anytime=True, connect_star=True), repair="local")
+    return profiles
 
 
 _SPECS: list[PlannerSpec] = [

@@ -44,6 +44,15 @@ class MiraConfig:
     repair_nodes: int = 12
     diagnose: DiagnoseConfig = field(default_factory=DiagnoseConfig)
     refine: RefineConfig = field(default_factory=RefineConfig)
+    anytime: bool = False
+    """Profile `anytime`: a leg still unsolved after the paper's rounds keeps refining, with
+    escalating rounds, until it is solved, the node budget is spent or the deadline passes."""
+    anytime_budget: int = 4000
+    """Feedback nodes an `anytime` run may add without a ceiling (a ceiling binds otherwise)."""
+    anytime_window: int = 8
+    """Guide cells out of sight before the guide chain places its next vertex."""
+    connect_star: bool = False
+    """Connect with k >= PRM*'s k(n) = ceil(e (1 + 1/2) ln n) (profile `anytime`)."""
 
     def k_bands(self) -> tuple[int, int, int]:
         """(k in strong geometry band g > 0.80, k in 0.55 < g <= 0.80, k0 elsewhere)."""
@@ -52,7 +61,8 @@ class MiraConfig:
     def initial_population(self, n_unique: int, ceiling: int | None) -> tuple[int, int]:
         """(N0, B_max) for a mission with n_unique reserved poses under `ceiling`."""
         if ceiling is None:
-            return max(n_unique, self.n0_dev), (self.b_max_dev if self.feedback else 0)
+            extra = self.anytime_budget if self.anytime else self.b_max_dev
+            return max(n_unique, self.n0_dev), (extra if self.feedback else 0)
         if not self.feedback:
             return ceiling, 0
         num, den = self.n0_fraction

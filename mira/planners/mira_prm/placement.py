@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
+from mira.geometry import segment_free, supercover_cells
 from mira.planners.kernels import (
     cumulative_arc,
     nearest,
@@ -201,3 +202,53 @@ def stage_distributed(free: np.ndarray, clearance: np.ndarray, node_at: np.ndarr
             n = _add(cells[i, 0], cells[i, 1], DISTRIBUTED, -1, -1, node_at, out, kinds, links,
                      n)
     return n
+
+
+@njit(cache=True, nogil=True)
+def guide_chain(free: np.ndarray, poly: np.ndarray, window: int) -> np.ndarray:
+    """Free cells along a guide with each visible from the one before (anytime placement).
+
+    The guide's cells in walk order are scanned forward from the current anchor; the anchor
+    moves to the farthest free cell it sees before `window` consecutive cells are out of sight.
+    Where nothing in the window is in sight (a guide corner cut through an obstacle) the chain
+    goes on from the next free cell, so that link will fail and leave the gap to later rounds.
+    """
+    h, w = free.shape
+    total = 1
+    for s in range(poly.shape[0] - 1):
+        total += abs(poly[s + 1, 0] - poly[s, 0]) + abs(poly[s + 1, 1] - poly[s, 1]) + \
+            2 * min(abs(poly[s + 1, 0] - poly[s, 0]), abs(poly[s + 1, 1] - poly[s, 1])) + 1
+    dense = np.empty((total, 2), dtype=np.int64)
+    n = 0
+    for s in range(poly.shape[0] - 1):
+        cells = supercover_cells(poly[s, 0], poly[s, 1], poly[s + 1, 0], poly[s + 1, 1])
+        for i in range(cells.shape[0]):
+            r, c = cells[i, 0], cells[i, 1]
+            if not (0 <= r < h and 0 <= c < w) or not free[r, c]:
+                continue
+            if n > 0 and dense[n - 1, 0] == r and dense[n - 1, 1] == c:
+                continue
+            dense[n, 0] = r
+            dense[n, 1] = c
+            n += 1
+    chain = np.empty((max(n, 1), 2), dtype=np.int64)
+    if n == 0:
+        return chain[:0]
+    chain[0] = dense[0]
+    m = 1
+    a = 0
+    while a < n - 1:
+        best = -1
+        miss = 0
+        j = a + 1
+        while j < n and miss < window:
+            if segment_free(free, dense[a, 0], dense[a, 1], dense[j, 0], dense[j, 1]):
+                best = j
+                miss = 0
+            else:
+                miss += 1
+            j += 1
+        a = best if best >= 0 else a + 1
+        chain[m] = dense[a]
+        m += 1
+    return chain[:m]

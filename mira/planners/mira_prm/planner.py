@@ -19,7 +19,10 @@ import numpy as np
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_CEILING,
+    REASON_CEILING_EXHAUSTED,
+    REASON_DEADLINE,
     REASON_NO_PATH,
+    REASON_UNREACHABLE,
     STATUS_FAILED,
     Budget,
     Counters,
@@ -33,12 +36,13 @@ from mira.planners.base import (
 )
 from mira.planners.mira_prm.config import MiraConfig
 from mira.planners.mira_prm.diagnose import Diagnosis, diagnose, gains_below
-from mira.planners.mira_prm.fields import edt_sq
+from mira.planners.mira_prm.fields import edt_sq, mark_near
 from mira.planners.mira_prm.guides import Guide, guide_samples, mission_guides
+from mira.planners.mira_prm.placement import guide_chain
 from mira.planners.mira_prm.refine import evidence_aligned_refine
 from mira.planners.mira_prm.repair import apply_update
 from mira.planners.mira_prm.sampler import MissionPriors, build_mission_priors
-from mira.planners.prm import run_leg_query, unique_poses
+from mira.planners.prm import prm_star_k, run_leg_query, unique_poses
 from mira.planners.roadmap import Query, Roadmap, RoadmapView
 
 
@@ -82,7 +86,14 @@ class Session:
 
     def k_for(self, cells: np.ndarray) -> np.ndarray:
         """Adaptive k at each cell (k0 everywhere when adaptive connectivity is off)."""
-        return self.priors.k_for(cells, self.cfg.k_bands(), self.cfg.adaptive_k)
+        return connection_k(self.cfg, self.priors, cells, self.roadmap.resident + len(cells))
+
+
+def connection_k(cfg: MiraConfig, priors: MissionPriors, cells: np.ndarray,
+                 n: int) -> np.ndarray:
+    """k at each cell: the adaptive bands, raised to PRM*'s k(n) when `connect_star` is on."""
+    k = priors.k_for(cells, cfg.k_bands(), cfg.adaptive_k)
+    return np.maximum(k, prm_star_k(n)) if cfg.connect_star else k
 
 
 class MiraPRMPlanner:
@@ -115,7 +126,7 @@ class MiraPRMPlanner:
         h = math.sqrt(grid.free_count / max(n0, 1))
         samples = [guide_samples(g, cfg.guide_spacing * h) for g in guides]
         t2 = time.perf_counter()
-        rm.connect_all(priors.k_for(rm.cells, cfg.k_bands(), cfg.adaptive_k))
+        rm.connect_all(connection_k(cfg, priors, rm.cells, rm.resident))
         t3 = time.perf_counter()
         times.priors += t1 - t0
         times.sampling += t2 - t1
@@ -161,6 +172,88 @@ class MiraPRMPlanner:
         added = rm.n - before
         ses.refined.extend(range(before, rm.n))
         return added, place.kinds
+
+    def _anytime(self, ses: Session, leg: int, s: int, t: int, q: Query, d: Diagnosis,
+                 deadline: float, times: TimeBreakdown, counters: Counters,
+                 per_round: list[int]) -> tuple[Query, Diagnosis, bool, str]:
+        """Profile `anytime`: escalating rounds until the leg is solved or cannot be.
+
+        Returns (query, diagnosis, timed_out, failure reason); `per_round` gets the nodes
+        each round added.
+        """
+        if not ses.guides[leg].feasible:
+            return q, d, False, REASON_UNREACHABLE
+        level = 0
+        while True:
+            if past(deadline):
+                return q, d, True, REASON_DEADLINE
+            b_rem = ses.remaining_budget()
+            if b_rem == 0:
+                return q, d, False, REASON_CEILING_EXHAUSTED
+            tr = time.perf_counter()
+            n_new, n_edges = self._escalate(ses, leg, s, t, level, b_rem)
+            times.refinement += time.perf_counter() - tr
+            ses.added += n_new
+            per_round.append(n_new)
+            tq = time.perf_counter()
+            q = ses.roadmap.query(s, t)
+            counters.search_expansions += q.expansions
+            times.queries += time.perf_counter() - tq
+            counters.refine_rounds += 1
+            if q.success:
+                tdiag = time.perf_counter()
+                d = self._diagnose(ses, leg, q)
+                times.refinement += time.perf_counter() - tdiag
+                return q, d, False, REASON_NO_PATH
+            if n_new == 0 and n_edges == 0:  # every free cell is a node: nothing left to try
+                return q, d, False, REASON_UNREACHABLE
+            level += 1
+
+    def _escalate(self, ses: Session, leg: int, s: int, t: int, level: int,
+                  b_rem: int) -> tuple[int, int]:
+        """One anytime round: up to b_batch * 2^level nodes; returns (nodes, edges) added.
+
+        Round 0 first links the endpoint components with PRM*'s k (connections a sparse
+        adaptive k missed). Each round places the leg's guide chain (free guide cells, each
+        visible from the one before, linked in order; from both ends inward) and fills the
+        rest of its batch from the mission prior within a corridor around the guide whose
+        width doubles every round (the whole map once the corridor is full).
+        """
+        rm, cfg, grid = ses.roadmap, ses.cfg, ses.grid
+        edges0 = rm.n_edges
+        if level == 0:
+            comp = rm.components()
+            alive = np.flatnonzero(rm.alive)
+            ends = alive[(comp[alive] == comp[s]) | (comp[alive] == comp[t])]
+            rm.try_pairs(rm.knn_pairs(ends, prm_star_k(rm.resident)))
+        b = min(b_rem, cfg.refine.b_batch * 2 ** min(level, 20), grid.free_count - rm.resident)
+        chain = guide_chain(grid.free, ses.guides[leg].polyline, cfg.anytime_window)
+        at = rm.node_at
+        todo = chain[at[chain[:, 0], chain[:, 1]] < 0]
+        front = np.arange((len(todo) + 1) // 2)
+        order = np.column_stack([front, len(todo) - 1 - front]).reshape(-1)[:len(todo)]
+        cells = todo[np.sort(order[:b])]
+        rest = b - len(cells)
+        if rest > 0:
+            taken = at >= 0
+            taken[cells[:, 0], cells[:, 1]] = True
+            region = np.zeros(grid.shape, dtype=bool)
+            mark_near(region, chain, ses.h * 2.0 ** min(level, 20))
+            region &= grid.free
+            room = int(np.count_nonzero(region & ~taken))
+            if room < rest:
+                region, room = None, grid.free_count - int(np.count_nonzero(taken))
+            cells = np.vstack([cells, ses.priors.draw(min(rest, room), ses.rng, taken, region)])
+        if len(cells) == 0:
+            return 0, rm.n_edges - edges0
+        before = rm.n
+        rm.insert_and_connect(cells, ses.k_for(cells))
+        ids = rm.node_at[chain[:, 0], chain[:, 1]]
+        link = (ids[:-1] >= 0) & (ids[1:] >= 0)
+        if link.any():
+            rm.try_pairs(np.column_stack([ids[:-1][link], ids[1:][link]]))
+        ses.refined.extend(range(before, rm.n))
+        return rm.n - before, rm.n_edges - edges0
 
     def _run_leg(self, ses: Session, leg: int, deadline: float, times: TimeBreakdown,
                  counters: Counters) -> tuple[LegResult, bool]:
@@ -218,6 +311,12 @@ class MiraPRMPlanner:
             leg_added += n_new
             rounds += 1
             kinds.extend(new_kinds)
+        reason = REASON_NO_PATH
+        per_round: list[int] = []
+        if cfg.anytime and not q.success and not timed_out:
+            q, d, timed_out, reason = self._anytime(ses, leg, s, t, q, d, deadline, times,
+                                                    counters, per_round)
+            leg_added += sum(per_round)
         diag = {
             "S": d.support, "Uf": d.unsupported_fraction, "Es": d.support_excess,
             "severe": bool(d.severe), "Dt": d.detour, "Dev": d.deviation, "SL": d.search_load,
@@ -225,11 +324,14 @@ class MiraPRMPlanner:
             "batches": st.batches, "evidence_types": ",".join(sorted(set(kinds))),
             "nodes_added": leg_added, "cooldown_set": cooldown_set, "cool_active": cool,
         }
+        if cfg.anytime:
+            diag.update(anytime_rounds=len(per_round),
+                        anytime_nodes=",".join(str(n) for n in per_round))
         counters.refine_rounds += rounds
         if timed_out:
-            return failed_leg("deadline", time.perf_counter() - t_leg, **diag), True
+            return failed_leg(REASON_DEADLINE, time.perf_counter() - t_leg, **diag), True
         if not q.success:
-            res = failed_leg(REASON_NO_PATH, time.perf_counter() - t_leg, **diag)
+            res = failed_leg(reason, time.perf_counter() - t_leg, **diag)
             res.nodes_added = leg_added
             return res, False
         res = run_leg_query(ses.grid, rm, s, t, times, counters)
