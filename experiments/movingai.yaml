@@ -10,8 +10,10 @@ notes: >
   Family = the map's folder (city, empty, game-da2, game-dao, maze, random, room, warehouse).
   Pose clearance 1.0: maze-128-128-1 has one-cell corridors, where no free cell is farther than
   1 from an obstacle, so the Exp.9 value 1.5 would leave it without poses. LE-HG-PRM is
-  ceiling-exempt, so it runs in every condition with the same result; it is kept per condition
-  so each ceiling's comparison has its own records.
+  ceiling-exempt and runs in every condition; its run keys, and so its random streams, differ
+  by condition, so its three rows are three independent samples of one planner.
+  Run time: LE-HG-PRM takes 389 s of the 460 s planning time.
+runtime: "8.5 min, 2 jobs"
 protocol:
   deadline_s: 60
   par_factor: 2

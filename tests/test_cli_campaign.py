@@ -51,7 +51,7 @@ def test_freeze_validate_run_validate_export(capsys, dirs, tmp_path):
 
 def test_committed_manifests_match_their_definitions(capsys):
     for exp in ("exp9", "smoke", "smoke-exp2", "smoke-exp5", "smoke-exp8", "movingai",
-                "smoke-movingai"):
+                "smoke-movingai", "exp1-anytime", "exp4-anytime"):
         code, out, _ = run(["validate", exp, "--experiments-dir", REPO / "experiments",
                             "--manifests-dir", REPO / "manifests", "--results-dir",
                             REPO / "no-such-results"], capsys)

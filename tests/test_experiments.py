@@ -112,7 +112,7 @@ def test_list_experiments_lists_every_file():
     for name, (keys, records) in COUNTS.items():
         assert (by_name[name].run_keys, by_name[name].records) == (keys, records)
         assert by_name[name].title.startswith(f"Exp.{name[3:]}")
-    assert by_name["movingai"].run_keys == 6400
+    assert by_name["movingai"].run_keys == 6400 and by_name["movingai"].runtime
 
 
 # --------------------------------------------------------------------- ids and determinism

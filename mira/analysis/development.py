@@ -399,12 +399,18 @@ def _level_ticks(ax: plt.Axes, panel: LinePanel, most: int = 12) -> None:
         ax.xaxis.set_minor_formatter(NullFormatter())
 
 
-def line_figure(panels: Sequence[LinePanel], out: Path, title: str) -> Path:
-    """Write a row of line panels with one shared legend; the path."""
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.8 * len(panels), 3.8), squeeze=False)
-    for ax, panel in zip(axes[0], panels, strict=True):
+def line_figure(panels: Sequence[LinePanel], out: Path, title: str,
+                columns: int | None = None) -> Path:
+    """Write line panels (one row, or rows of `columns`) with one shared legend; the path."""
+    ncols = min(columns or len(panels), len(panels))
+    nrows = -(-len(panels) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.8 * ncols, 3.8 * nrows), squeeze=False)
+    flat = axes.reshape(-1)
+    for ax, panel in zip(flat, panels, strict=False):
         _line_panel(ax, panel)
-    handles, labels = axes[0][0].get_legend_handles_labels()
+    for ax in flat[len(panels):]:
+        ax.set_visible(False)
+    handles, labels = flat[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
     fig.suptitle(title)
     fig.tight_layout()

@@ -109,7 +109,8 @@ def success_figure(success: pd.DataFrame, out: Path) -> Path:
         panels.append(D.LinePanel(str(fam), "resident-node ceiling", "seed-level success (%)",
                                   series, logx=True))
     return D.line_figure(panels, out / "success_vs_ceiling.png",
-                         "Validated success against the resident-node ceiling, per family")
+                         "Validated success against the resident-node ceiling, per family",
+                         columns=3)
 
 
 def analyze_movingai(records: pd.DataFrame, settings: E.Settings,
