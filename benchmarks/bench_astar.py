@@ -15,8 +15,8 @@ from _common import report
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from mira.astar_grid import astar
 from mira.grid.families import generate_map
+from mira.planners.geometry.astar_grid import astar
 from mira.warmup import warm_up
 
 

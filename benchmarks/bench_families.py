@@ -14,7 +14,7 @@ import zlib
 import numpy as np
 from _common import report
 
-from mira.evaluate import evaluate_mission
+from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
 from mira.planners.registry import REGISTRY

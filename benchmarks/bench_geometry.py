@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 from _common import best_of, report
 
-from mira.geometry import segment_free, segments_free
 from mira.grid.families import generate_map
+from mira.planners.geometry.collision import segment_free, segments_free
 from mira.warmup import warm_up
 
 

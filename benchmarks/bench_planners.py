@@ -18,7 +18,7 @@ import zlib
 import numpy as np
 from _common import SHARED, report
 
-from mira.evaluate import evaluate_mission
+from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import generate_map
 from mira.grid.io import load_grid
 from mira.grid.missions import generate_mission

@@ -13,8 +13,8 @@ from pathlib import Path
 
 from _common import report
 
-from mira.records import read_frame, records_dir
-from mira.runner import run_campaign
+from mira.records.schema import read_frame, records_dir
+from mira.run.runner import run_campaign
 from mira.warmup import warm_up
 from mira.workspace import ensure_manifest
 

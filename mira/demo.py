@@ -11,14 +11,14 @@ import sys
 from pathlib import Path
 
 from mira.errors import InputError
-from mira.evaluate import evaluate_mission
+from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import FAMILIES, generate_map
 from mira.grid.io import load_grid, save_closures, save_grid
 from mira.grid.missions import format_poses, generate_mission
-from mira.paths_file import read_paths_file, write_paths_file
 from mira.plotting import plot_map
-from mira.seeding import rng_for
-from mira.validate import validate_mission
+from mira.util.seeding import rng_for
+from mira.validate.paths_file import read_paths_file, write_paths_file
+from mira.validate.validator import validate_mission
 from mira.warmup import warm_up
 
 PATTERN_FOR = {"cross-zone": "cross-zone", "maze": "distributed", "rooms": "distributed",

@@ -12,8 +12,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 
-from mira.atomic import atomic_path  # noqa: E402
 from mira.grid.occupancy import OccupancyGrid  # noqa: E402
+from mira.util.atomic import atomic_path  # noqa: E402
 
 DEPLOY_COLOUR = "#1f5fbf"
 TARGET_COLOUR = "#ff7f50"

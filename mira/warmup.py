@@ -11,10 +11,15 @@ import time
 
 import numpy as np
 
-from mira.geometry import greedy_shortcut, pairs_free, segments_free, supercover_cells
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners import kernels as K
 from mira.planners.base import Budget, MapUpdate
+from mira.planners.geometry.collision import (
+    greedy_shortcut,
+    pairs_free,
+    segments_free,
+    supercover_cells,
+)
+from mira.planners.graph import kernels as K
 
 _done = False
 
@@ -48,11 +53,11 @@ def _refine_stages() -> None:
     """Every EvidenceAlignedRefine stage with the argument types MIRA-PRM passes it."""
     from dataclasses import replace
 
+    from mira.planners.graph.roadmap import Roadmap
     from mira.planners.mira_prm.diagnose import diagnose
     from mira.planners.mira_prm.fields import edt_sq, mark_near
     from mira.planners.mira_prm.placement import guide_chain
     from mira.planners.mira_prm.refine import evidence_aligned_refine
-    from mira.planners.roadmap import Roadmap
 
     free = np.ones((12, 12), dtype=bool)
     free[:, 6] = False

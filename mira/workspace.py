@@ -8,8 +8,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mira.experiments import experiment_path, load_design
-from mira.manifest import (
+from mira.campaign.definition import experiment_path, load_design
+from mira.campaign.manifest import (
     ERROR,
     MANIFEST_FILE,
     Manifest,
@@ -71,8 +71,8 @@ def validate_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR
                         manifests_dir: Path = MANIFESTS_DIR,
                         results_dir: Path = RESULTS_DIR) -> Validation:
     """Check the frozen manifest against its definition, then the results when there are any."""
-    from mira.records import records_dir
-    from mira.runner import check_results
+    from mira.records.schema import records_dir
+    from mira.run.runner import check_results
 
     path = experiment_path(experiment, experiments_dir)
     design = load_design(str(path), experiments_dir)
@@ -96,9 +96,9 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     `allow_incomplete`, in which case missing records are allowed and every table says so.
     """
     from mira.analysis.analyze import analyze
+    from mira.campaign.definition import load_definition
     from mira.errors import InputError
-    from mira.experiments import load_definition
-    from mira.records import read_frame, records_dir
+    from mira.records.schema import read_frame, records_dir
 
     path = experiment_path(experiment, experiments_dir)
     kind = load_definition(str(path), experiments_dir).analysis or path.stem

@@ -1,6 +1,6 @@
 """Run the `mira` CLI in-process, as the CLI tests do."""
 
-from mira.cli import main
+from mira.cli.app import main
 
 
 def run(argv, capsys):

@@ -20,7 +20,7 @@ from mira.analysis import development as D
 from mira.analysis import paper_dev as P
 from mira.analysis.analyze import ANALYSES, analyze
 from mira.analysis.exp8 import from_label, from_overrides
-from mira.campaign import Protocol
+from mira.campaign.spec import Protocol
 from mira.errors import InputError
 
 PROTOCOL = Protocol(deadline_s=60.0, par_factor=2.0, resamples=200)

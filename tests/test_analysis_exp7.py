@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from mira.analysis.analyze import analyze
-from mira.campaign import Protocol
+from mira.campaign.spec import Protocol
 
 FAMILIES = ("regular", "cross-zone", "bottleneck")
 PROTOCOL = Protocol(deadline_s=60.0, par_factor=2.0, resamples=100)

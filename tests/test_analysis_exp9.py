@@ -18,7 +18,7 @@ from mira.analysis import paper
 from mira.analysis import stats as S
 from mira.analysis.analyze import analyze
 from mira.analysis.tables import Table, to_latex, to_markdown, to_text
-from mira.campaign import Protocol, RunSpec
+from mira.campaign.spec import Protocol, RunSpec
 from mira.errors import InputError
 
 FAMILIES = ("maze", "rooms", "random")

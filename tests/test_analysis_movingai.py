@@ -16,7 +16,7 @@ import pytest
 from _cli import run
 
 from mira.analysis.analyze import analyze, method_labels
-from mira.campaign import Protocol, RunSpec
+from mira.campaign.spec import Protocol, RunSpec
 
 REPO = Path(__file__).resolve().parents[1]
 FAMILIES = ("maze", "room")

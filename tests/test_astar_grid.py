@@ -7,7 +7,7 @@ from _brute import dijkstra_length
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mira.astar_grid import astar, grid_path_length
+from mira.planners.geometry.astar_grid import astar, grid_path_length
 
 
 @st.composite

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import yaml
 
-from mira.campaign import SEQUENCE_PATROL
+from mira.campaign.definition import experiment_path, list_experiments, load_definition, load_design
+from mira.campaign.spec import SEQUENCE_PATROL
 from mira.errors import InputError
-from mira.experiments import experiment_path, list_experiments, load_definition, load_design
 from mira.grid.io import save_grid
 from mira.grid.occupancy import OccupancyGrid
 

@@ -5,7 +5,7 @@ from _brute import brute_cells, brute_segment_free
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mira.geometry import (
+from mira.planners.geometry.collision import (
     dedupe_consecutive,
     greedy_shortcut,
     pairs_free,

@@ -9,6 +9,7 @@ from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import Budget
+from mira.planners.graph.roadmap import graph_astar
 from mira.planners.hg_prm import (
     HGPRMParams,
     HGPRMPlanner,
@@ -17,8 +18,7 @@ from mira.planners.hg_prm import (
     weighted_graph_astar,
 )
 from mira.planners.le_hg_prm import LE_HG_PRM_PROFILES, LEHGPRMParams, LEHGPRMPlanner
-from mira.planners.roadmap import graph_astar
-from mira.validate import validate_mission
+from mira.validate.validator import validate_mission
 
 PLANNERS = [HGPRMPlanner, LEHGPRMPlanner]
 

@@ -13,7 +13,7 @@ from mira.grid.occupancy import OccupancyGrid
 from mira.planners import base, iapf
 from mira.planners.base import Budget, MissionResult
 from mira.planners.iapf import IAPFParams, IAPFPlanner
-from mira.validate import validate_mission
+from mira.validate.validator import validate_mission
 
 REASONS = {"local_minimum", "iteration_limit"}
 

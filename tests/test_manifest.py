@@ -12,8 +12,8 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from mira import manifest as mf
-from mira.campaign import Design, MapSpec, MissionSpec, Protocol, RunSpec
+from mira.campaign import manifest as mf
+from mira.campaign.spec import Design, MapSpec, MissionSpec, Protocol, RunSpec
 from mira.errors import InputError, MissionError
 from mira.grid.families import generate_map
 from mira.grid.io import load_closures, load_grid, save_closures, save_grid

@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 
-from mira.evaluate import evaluate_mission
+from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
 from mira.grid.occupancy import OccupancyGrid
@@ -20,7 +20,7 @@ from mira.planners.base import (
 from mira.planners.mira_prm.placement import guide_chain
 from mira.planners.prm import prm_star_k
 from mira.planners.registry import REGISTRY
-from mira.validate import segment_cells
+from mira.validate.validator import segment_cells
 
 ANYTIME_REASONS = {REASON_CEILING_EXHAUSTED, REASON_DEADLINE, REASON_UNREACHABLE}
 

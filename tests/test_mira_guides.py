@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from mira.geometry import polyline_length, supercover_cells
 from mira.grid.occupancy import OccupancyGrid
+from mira.planners.geometry.collision import polyline_length, supercover_cells
 from mira.planners.mira_prm.guides import (
     Guide,
     coarse_free,

@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from mira.evaluate import evaluate_mission
+from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
 from mira.planners.base import Budget, MapUpdate
@@ -148,7 +148,7 @@ def test_paths_after_a_closure_avoid_the_closed_cells():
                           updates=[MapUpdate(2, cells, "gate-upper")])
     assert ev.validated
     closed = gm.grid.with_blocked(cells)
-    from mira.validate import validate_mission
+    from mira.validate.validator import validate_mission
 
     later = validate_mission(closed, poses[2:], [leg.waypoints for leg in ev.result.legs[2:]])
     assert later.valid

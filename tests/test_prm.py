@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mira.evaluate import evaluate_mission
+from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
 from mira.planners.prm import prm_star_k

@@ -10,12 +10,11 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from mira.campaign import RunSpec
-from mira.evaluate import evaluate_mission
+from mira.campaign.spec import RunSpec
+from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
-from mira.provenance import git_state, provenance
-from mira.records import (
+from mira.records.schema import (
     FIELDS,
     LEG_NOT_PLANNED,
     PROVENANCE_FIELDS,
@@ -33,6 +32,7 @@ from mira.records import (
     utc_now,
     write_part,
 )
+from mira.util.provenance import git_state, provenance
 
 RUN = RunSpec("exp-t", "cond", "rooms-0", "m0", "prm", "default", 3, 60)
 VOCABULARY = """run_key experiment condition map_id family mission_id pattern n_targets

@@ -9,9 +9,9 @@ from hypothesis import strategies as st
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from mira.geometry import segment_free
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners.roadmap import Roadmap, graph_astar
+from mira.planners.geometry.collision import segment_free
+from mira.planners.graph.roadmap import Roadmap, graph_astar
 
 
 def _grid(h=30, w=40, seed=0, density=0.1):

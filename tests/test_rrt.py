@@ -6,11 +6,12 @@ import time
 import numpy as np
 import pytest
 
-from mira.geometry import segment_free
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import Budget, TimeBreakdown
+from mira.planners.geometry.collision import segment_free
+from mira.planners.graph.trees import N_NODES, Tree, rrt_chunk, rrt_star_chunk
 from mira.planners.rrt import (
     MMDRRTParams,
     MMDRRTPlanner,
@@ -22,8 +23,7 @@ from mira.planners.rrt import (
     free_cells,
     goal_biased_samples,
 )
-from mira.planners.trees import N_NODES, Tree, rrt_chunk, rrt_star_chunk
-from mira.validate import validate_mission
+from mira.validate.validator import validate_mission
 
 PLANNERS = {
     "rrt": (RRTPlanner, RRTParams, "max_iter"),

@@ -16,12 +16,12 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from mira.campaign import SEQUENCE_PATROL, MapSpec, Protocol, RunSpec, canonical_overrides
+from mira.campaign.manifest import FrozenMap, FrozenMission, Manifest
+from mira.campaign.spec import SEQUENCE_PATROL, MapSpec, Protocol, RunSpec, canonical_overrides
 from mira.errors import InputError
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
-from mira.manifest import FrozenMap, FrozenMission, Manifest
-from mira.records import (
+from mira.records.schema import (
     content_fields,
     part_files,
     read_records,
@@ -29,7 +29,7 @@ from mira.records import (
     strip_event_times,
     write_part,
 )
-from mira.runner import (
+from mira.run.runner import (
     Progress,
     check_results,
     exclusive,
@@ -158,7 +158,7 @@ _KILL_SCRIPT = """
 import sys
 sys.path.insert(0, {tests!r})
 from test_runner import small_manifest
-from mira.runner import run_campaign
+from mira.run.runner import run_campaign
 run_campaign(small_manifest(seeds=6), {out!r}, jobs=1, batch_size=3, progress=False)
 """
 

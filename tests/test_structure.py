@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners.structure import (
+from mira.planners.graph.structure import (
     Structure,
     StructureParams,
     cap_structure,

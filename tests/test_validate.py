@@ -5,9 +5,9 @@ from _brute import brute_cells, brute_segment_free
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mira.geometry import supercover_cells
 from mira.grid.occupancy import OccupancyGrid
-from mira.validate import segment_cells, validate_mission
+from mira.planners.geometry.collision import supercover_cells
+from mira.validate.validator import segment_cells, validate_mission
 
 coord = st.integers(-4, 15)
 

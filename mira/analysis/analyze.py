@@ -23,9 +23,9 @@ from mira.analysis.exp8 import analyze_exp8
 from mira.analysis.exp9 import Settings, analyze_exp9
 from mira.analysis.movingai import analyze_movingai
 from mira.analysis.tables import RecordCounter, Table, to_text, write_table
+from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 from mira.errors import InputError
 from mira.planners.base import DEFAULT_PROFILE
-from mira.protocol import DEADLINE_S, PAR_FACTOR
 
 Analysis = Callable[[pd.DataFrame, Settings, Path], tuple[list[Table], list[Path]]]
 

@@ -22,8 +22,8 @@ import pandas as pd
 from mira.analysis import figures, paper
 from mira.analysis import stats as S
 from mira.analysis.tables import Coverage, RecordCounter, Table
+from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 from mira.errors import InputError
-from mira.protocol import DEADLINE_S, PAR_FACTOR
 
 CORE = "core"
 """The condition of the 576 core runs."""

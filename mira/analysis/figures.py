@@ -20,7 +20,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 from scipy.stats import gaussian_kde  # noqa: E402
 
-from mira.atomic import atomic_path  # noqa: E402
+from mira.util.atomic import atomic_path  # noqa: E402
 
 MIRA_COLOUR = "#00a6c8"
 """MIRA-PRM dots (cyan, as in the paper)."""

@@ -21,7 +21,7 @@ import pandas as pd
 from scipy import stats
 from statsmodels.stats.multitest import multipletests
 
-from mira.protocol import DEADLINE_S, PAR_FACTOR
+from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 
 MIRA = "mira-prm"
 """The algorithm name of MIRA-PRM in the records."""

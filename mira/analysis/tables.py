@@ -1,6 +1,6 @@
 """Analysis tables: a pandas frame with a title and notes, rendered as .md, .csv, .tex and text.
 
-Every file is written atomically (``mira.atomic``). Cells are formatted per column (a Python
+Every file is written atomically (``mira.util.atomic``). Cells are formatted per column (a Python
 format spec, e.g. ``".2f"``); NaN and None render as ``n/a``. The CSV keeps the raw values
 (floats to 10 significant digits) and no notes; the Markdown, LaTeX and text forms carry the
 title and the notes (among them the records-used line).
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mira.atomic import write_text_atomic
+from mira.util.atomic import write_text_atomic
 
 MISSING = "n/a"
 """How a NaN / None cell renders in .md, .tex and text."""

@@ -33,9 +33,9 @@ import numpy as np
 import yaml
 from PIL import Image
 
-from mira.atomic import write_atomic, write_text_atomic
 from mira.errors import InputError
 from mira.grid.occupancy import OccupancyGrid
+from mira.util.atomic import write_atomic, write_text_atomic
 
 SUPPORTED_SUFFIXES: tuple[str, ...] = (".npy", ".map", ".yaml", ".yml", ".png", ".pgm")
 SAVE_SUFFIXES: tuple[str, ...] = (".npy", ".map")

@@ -6,8 +6,6 @@ import time
 
 import numpy as np
 
-from mira.astar_grid import astar
-from mira.geometry import polyline_length
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_NO_PATH,
@@ -20,7 +18,9 @@ from mira.planners.base import (
     mission_status,
     run_legs,
 )
-from mira.planners.shortcut import shortcut_path
+from mira.planners.geometry.astar_grid import astar
+from mira.planners.geometry.collision import polyline_length
+from mira.planners.geometry.shortcut import shortcut_path
 
 
 class AStarPlanner:

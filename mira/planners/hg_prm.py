@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from mira.geometry import pairs_free, polyline_length
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_DEADLINE,
@@ -30,9 +29,10 @@ from mira.planners.base import (
     mission_status,
     past,
 )
-from mira.planners.roadmap import RoadmapView
-from mira.planners.roadmap import graph_astar as weighted_graph_astar
-from mira.planners.shortcut import shortcut_path
+from mira.planners.geometry.collision import pairs_free, polyline_length
+from mira.planners.geometry.shortcut import shortcut_path
+from mira.planners.graph.roadmap import RoadmapView
+from mira.planners.graph.roadmap import graph_astar as weighted_graph_astar
 
 _KEY = np.int64(1) << 32
 

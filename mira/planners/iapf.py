@@ -17,7 +17,6 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from mira.geometry import polyline_length, segment_free
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_DEADLINE,
@@ -33,7 +32,8 @@ from mira.planners.base import (
     past,
     run_legs,
 )
-from mira.planners.shortcut import shortcut_path
+from mira.planners.geometry.collision import polyline_length, segment_free
+from mira.planners.geometry.shortcut import shortcut_path
 
 CHUNK_STEPS = 256
 """Steps the kernel runs between two deadline checks (a chunk costs well under a millisecond)."""

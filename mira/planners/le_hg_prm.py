@@ -1,7 +1,7 @@
 """LE-HG-PRM: HG-PRM plus explicit structure nodes and edges (a 2D adaptation; section 7).
 
 Per query (nothing persists): structure extraction on the clearance map (doors, junctions,
-aisle samples; `mira.planners.structure`), structure nodes capped at 0.5 n_le (doors first,
+aisle samples; `mira.planners.graph.structure`), structure nodes capped at 0.5 n_le (doors first,
 then junctions, then the aisle samples nearest the s-t corridor by e(x)), HG-PRM layered
 samples up to n_le nodes, HG-PRM dynamic kNN plus structure edges (each structure node to its
 4 nearest structure nodes), then HG-PRM's dynamic-weighted search, retries and shortcut.
@@ -17,6 +17,7 @@ from scipy.spatial import cKDTree
 
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import Budget, MissionResult, TimeBreakdown
+from mira.planners.graph.structure import StructureParams, cap_structure, extract_structure
 from mira.planners.hg_prm import (
     HGPRMParams,
     LegContext,
@@ -26,7 +27,6 @@ from mira.planners.hg_prm import (
     plan_leg,
     run_per_query_mission,
 )
-from mira.planners.structure import StructureParams, cap_structure, extract_structure
 
 
 @dataclass(frozen=True)

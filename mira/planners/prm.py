@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mira.geometry import polyline_length
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_CEILING,
@@ -30,8 +29,9 @@ from mira.planners.base import (
     past,
     run_legs,
 )
-from mira.planners.roadmap import Roadmap, RoadmapView
-from mira.planners.shortcut import shortcut_path
+from mira.planners.geometry.collision import polyline_length
+from mira.planners.geometry.shortcut import shortcut_path
+from mira.planners.graph.roadmap import Roadmap, RoadmapView
 
 DEV_NODES = 420
 """Roadmap size without a ceiling (the development default; Exp.5's full rebuild has 420)."""

@@ -4,7 +4,7 @@ Each leg grows one tree from q_{j-1}, extracts its path to q_j, runs the common 
 discards the tree: nothing persists between legs and there is no resident-node ceiling (the
 budget is ignored). Random numbers come only from the run's generator, drawn in Python one
 chunk of `CHUNK` iterations at a time (always a full chunk, so a shorter run's samples are a
-prefix of a longer one's); the compiled kernels in `mira.planners.trees` consume them, and the
+prefix of a longer one's); the compiled kernels in `mira.planners.graph.trees` consume them, and the
 cooperative deadline is checked between chunks.
 """
 
@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from mira.geometry import polyline_length
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_DEADLINE,
@@ -32,8 +31,9 @@ from mira.planners.base import (
     past,
     run_legs,
 )
-from mira.planners.shortcut import shortcut_path
-from mira.planners.trees import (
+from mira.planners.geometry.collision import polyline_length
+from mira.planners.geometry.shortcut import shortcut_path
+from mira.planners.graph.trees import (
     CHECKS,
     FIRST_SOLUTION,
     GOAL,

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mira.planners.kernels import polyline_distance, support_stats
+from mira.planners.graph.kernels import polyline_distance, support_stats
 
 
 @dataclass(frozen=True)

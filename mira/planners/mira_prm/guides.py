@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from mira.astar_grid import astar, astar_search
-from mira.geometry import dedupe_consecutive, polyline_length
 from mira.grid.occupancy import OccupancyGrid
+from mira.planners.geometry.astar_grid import astar, astar_search
+from mira.planners.geometry.collision import dedupe_consecutive, polyline_length
 from mira.planners.mira_prm.fields import edt_sq, leg_cells
 
 _EMPTY = np.empty((0, 2), dtype=np.int64)

@@ -12,8 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
-from mira.geometry import segment_free, supercover_cells
-from mira.planners.kernels import (
+from mira.planners.geometry.collision import segment_free, supercover_cells
+from mira.planners.graph.kernels import (
     cumulative_arc,
     nearest,
     points_at_arc,

@@ -34,6 +34,7 @@ from mira.planners.base import (
     mission_status,
     past,
 )
+from mira.planners.graph.roadmap import Query, Roadmap, RoadmapView
 from mira.planners.mira_prm.config import MiraConfig
 from mira.planners.mira_prm.diagnose import Diagnosis, diagnose, gains_below
 from mira.planners.mira_prm.fields import edt_sq, mark_near
@@ -43,7 +44,6 @@ from mira.planners.mira_prm.refine import evidence_aligned_refine
 from mira.planners.mira_prm.repair import apply_update
 from mira.planners.mira_prm.sampler import MissionPriors, build_mission_priors
 from mira.planners.prm import prm_star_k, run_leg_query, unique_poses
-from mira.planners.roadmap import Query, Roadmap, RoadmapView
 
 
 @dataclass

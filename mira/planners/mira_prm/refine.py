@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners.kernels import snap_cells
+from mira.planners.graph.kernels import snap_cells
 from mira.planners.mira_prm.diagnose import Diagnosis
 from mira.planners.mira_prm.placement import (
     SEPARATED,

@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
-from mira.geometry import pairs_free
 from mira.planners.base import TimeBreakdown
+from mira.planners.geometry.collision import pairs_free
 from mira.planners.mira_prm.fields import edt_sq_close, mark_near
 from mira.planners.mira_prm.guides import (
     CoarseMap,

@@ -17,8 +17,8 @@ from numba import njit
 from scipy.spatial import cKDTree
 
 from mira.grid.occupancy import OccupancyGrid
-from mira.heap import CLOSED, reconstruct, sift_down, sift_up
-from mira.planners.kernels import (
+from mira.planners.geometry.heap import CLOSED, reconstruct, sift_down, sift_up
+from mira.planners.graph.kernels import (
     add_cells,
     build_csr,
     check_new_pairs,

@@ -196,7 +196,7 @@ ResultsDirOpt = Annotated[Path, typer.Option("--results-dir", help="Folder of ru
 @app.command("list")
 def list_cmd(experiments_dir: ExperimentsDirOpt = Path("experiments")) -> None:
     """List the experiment definitions: run keys, records and the measured run time."""
-    from mira.experiments import list_experiments
+    from mira.campaign.definition import list_experiments
 
     rows = list_experiments(experiments_dir)
     typer.echo(f"{'experiment':14s} {'run keys':>9s} {'records':>9s}  {'run time':14s}  title")
@@ -209,7 +209,7 @@ def list_cmd(experiments_dir: ExperimentsDirOpt = Path("experiments")) -> None:
 def freeze_cmd(experiment: ExpArg, experiments_dir: ExperimentsDirOpt = Path("experiments"),
                manifests_dir: ManifestsDirOpt = Path("manifests")) -> None:
     """Freeze an experiment: build its maps and missions and write a hashed manifest."""
-    from mira.manifest import load_manifest
+    from mira.campaign.manifest import load_manifest
     from mira.workspace import freeze_experiment
 
     out = freeze_experiment(experiment, experiments_dir, manifests_dir)
@@ -258,7 +258,7 @@ def run_cmd(
     results_dir: ResultsDirOpt = Path("results"),
 ) -> None:
     """Run an experiment's keys in parallel (resumes: recorded keys are skipped)."""
-    from mira.runner import run_campaign
+    from mira.run.runner import run_campaign
     from mira.workspace import ensure_manifest
 
     if jobs < 1:
@@ -317,7 +317,7 @@ def maps_export(
     manifests_dir: ManifestsDirOpt = Path("manifests"),
 ) -> None:
     """Write every map of an experiment's manifest as a Moving AI .map file."""
-    from mira.manifest import export_maps
+    from mira.campaign.manifest import export_maps
     from mira.workspace import ensure_manifest
 
     written = export_maps(ensure_manifest(experiment, experiments_dir, manifests_dir), out)
@@ -357,12 +357,12 @@ def plan(
     ] = [],  # noqa: B006
 ) -> None:
     """Plan an ordered mission leg by leg, validate it independently, compare with A*."""
-    from mira.evaluate import evaluate_mission
+    from mira.evaluate.mission import evaluate_mission
     from mira.grid.io import load_grid
     from mira.grid.missions import check_poses, format_poses, parse_poses
-    from mira.paths_file import write_paths_file
     from mira.planners.registry import get_spec
-    from mira.seeding import rng_for
+    from mira.util.seeding import rng_for
+    from mira.validate.paths_file import write_paths_file
     from mira.warmup import warm_up
 
     _require_suffix(out, (".json",), "--out")
@@ -398,7 +398,7 @@ def plan(
 
 def _roadmap_of(result):
     """The final roadmap of a roadmap planner's run, for --plot (None for other planners)."""
-    from mira.planners.roadmap import RoadmapView
+    from mira.planners.graph.roadmap import RoadmapView
 
     return result.artifacts if isinstance(result.artifacts, RoadmapView) else None
 
@@ -459,8 +459,8 @@ def verify(
 ) -> None:
     """Independently validate a paths file from any planner. Exit 0 valid, 1 invalid."""
     from mira.grid.io import load_grid
-    from mira.paths_file import read_paths_file
-    from mira.validate import validate_mission
+    from mira.validate.paths_file import read_paths_file
+    from mira.validate.validator import validate_mission
 
     grid = load_grid(map_path)
     pf = read_paths_file(paths)

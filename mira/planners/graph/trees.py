@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from mira.geometry import segment_free
+from mira.planners.geometry.collision import segment_free
 
 N_NODES = 0
 """stats[N_NODES]: nodes in the tree."""

@@ -8,10 +8,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mira.astar_grid import astar
-from mira.geometry import polyline_length
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners.shortcut import shortcut_path
+from mira.planners.geometry.astar_grid import astar
+from mira.planners.geometry.collision import polyline_length
+from mira.planners.geometry.shortcut import shortcut_path
 
 
 @dataclass(frozen=True)

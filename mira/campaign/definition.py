@@ -20,7 +20,7 @@ from typing import Any, NoReturn
 
 import yaml
 
-from mira.campaign import (
+from mira.campaign.spec import (
     SEQUENCE_MISSION,
     SEQUENCE_PATROL,
     Design,

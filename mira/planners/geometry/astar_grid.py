@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from mira.heap import CLOSED
-from mira.heap import sift_down as _sift_down
-from mira.heap import sift_up as _sift_up
+from mira.planners.geometry.heap import CLOSED
+from mira.planners.geometry.heap import sift_down as _sift_down
+from mira.planners.geometry.heap import sift_up as _sift_up
 
 SQRT2 = math.sqrt(2.0)
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mira.atomic import write_text_atomic
 from mira.errors import InputError
+from mira.util.atomic import write_text_atomic
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,13 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 
-from mira.seeding import rng_for, stable_key
+from mira.util.seeding import rng_for, stable_key
+
+DEADLINE_S = 60.0
+"""Per-mission wall-clock deadline, seconds (the paper's; a manifest's protocol may differ)."""
+
+PAR_FACTOR = 2.0
+"""PAR-2: a non-validated run scores PAR_FACTOR x the deadline."""
 
 SEQUENCE_MISSION = "mission"
 """Plan the mission's legs q0 -> q1 -> ... -> qm once."""
@@ -22,8 +28,8 @@ SEQUENCE_PATROL = "patrol"
 class Protocol:
     """Protocol constants of a campaign (the manifest carries them; nothing else hard-codes)."""
 
-    deadline_s: float = 60.0
-    par_factor: float = 2.0
+    deadline_s: float = DEADLINE_S
+    par_factor: float = PAR_FACTOR
     seeds_per_unit: int | None = None
     """Seeds the protocol prescribed per unit, when it differs from the seeds run (Exp.9: 5)."""
     resamples: int = 20_000

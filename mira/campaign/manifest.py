@@ -35,13 +35,13 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import yaml
 
-from mira.atomic import write_atomic, write_text_atomic
-from mira.campaign import Design, MapSpec, MissionSpec, Protocol, RunSpec
+from mira.campaign.spec import Design, MapSpec, MissionSpec, Protocol, RunSpec
 from mira.errors import InputError
 from mira.grid.families import closure_keep_out, generate_map
 from mira.grid.io import closures_path, load_closures, load_grid, save_closures, save_grid
 from mira.grid.missions import generate_mission
 from mira.grid.occupancy import OccupancyGrid
+from mira.util.atomic import write_atomic, write_text_atomic
 
 GENERATOR_VERSION = "1"
 """Bump when map or mission generation changes (recorded in manifest.yaml)."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from mira.geometry import segment_free
+from mira.planners.geometry.collision import segment_free
 
 
 @njit(cache=True, nogil=True)

@@ -7,7 +7,7 @@ blocked. The walk below is an integer DDA: the k-th crossing of a column boundar
 ``t = (2k+1) / (2|dc|)`` and of a row boundary at ``t = (2k+1) / (2|dr|)``; comparing the
 cross-multiplied numerators orders the crossings exactly, and an equality is a corner.
 
-The independent validator (`mira.validate`) deliberately uses different code.
+The independent validator (`mira.validate.validator`) deliberately uses different code.
 """
 
 from __future__ import annotations

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mira.geometry import dedupe_consecutive, greedy_shortcut
 from mira.grid.occupancy import OccupancyGrid
+from mira.planners.geometry.collision import dedupe_consecutive, greedy_shortcut
 
 
 def shortcut_path(grid: OccupancyGrid, path: np.ndarray) -> tuple[np.ndarray, int]:

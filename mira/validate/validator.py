@@ -1,10 +1,11 @@
 """The independent validator: re-checks every delivered path with its own traversal code.
 
-It shares no collision code with the planners (`mira.geometry`): where they walk a segment
-crossing by crossing, this module sweeps it column by column. For column c the segment's
-x-range is ``[max(c-.5, x0), min(c+.5, x1)]``; y is linear over it, so the touched rows are
-those whose closed interval ``[r-.5, r+.5]`` meets the y-range. All arithmetic is on
-integers (coordinates scaled by ``2|dc|``), so corner and edge contacts are decided exactly.
+It shares no collision code with the planners (`mira.planners.geometry.collision`): where
+they walk a segment crossing by crossing, this module sweeps it column by column. For column
+c the segment's x-range is ``[max(c-.5, x0), min(c+.5, x1)]``; y is linear over it, so the
+touched rows are those whose closed interval ``[r-.5, r+.5]`` meets the y-range. All
+arithmetic is on integers (coordinates scaled by ``2|dc|``), so corner and edge contacts are
+decided exactly.
 """
 
 from __future__ import annotations

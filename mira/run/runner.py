@@ -1,7 +1,7 @@
 """Run a frozen campaign: one run key at a time per process, fanned out with joblib, resumable.
 
 On disk, `<results_dir>/<experiment>/records/part-<n>.parquet` hold one row per run key
-(`mira.records.SCHEMA`). Each part is written atomically (temp file, then rename), so a
+(`mira.records.schema.SCHEMA`). Each part is written atomically (temp file, then rename), so a
 part is complete or absent. A lock file (`<experiment>/.run.lock`, `flock`, released by the
 kernel when the process dies) keeps two runners off the same directory.
 
@@ -42,15 +42,13 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from mira.atomic import write_atomic
-from mira.campaign import SEQUENCE_MISSION, SEQUENCE_PATROL, Protocol, RunSpec
+from mira.campaign.spec import SEQUENCE_MISSION, SEQUENCE_PATROL, Protocol, RunSpec
 from mira.errors import InputError
-from mira.evaluate import evaluate_mission, map_versions, merge_reports
+from mira.evaluate.mission import evaluate_mission, map_versions, merge_reports
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import STATUS_ERROR, STATUS_OK, STATUSES, Budget, MapUpdate
 from mira.planners.registry import REGISTRY, get_spec
-from mira.provenance import provenance
-from mira.records import (
+from mira.records.schema import (
     RunInfo,
     error_record,
     part_files,
@@ -60,11 +58,13 @@ from mira.records import (
     utc_now,
     write_part,
 )
-from mira.validate import ValidationReport, validate_mission
+from mira.util.atomic import write_atomic
+from mira.util.provenance import provenance
+from mira.validate.validator import ValidationReport, validate_mission
 from mira.warmup import warm_up
 
 if TYPE_CHECKING:
-    from mira.manifest import Manifest
+    from mira.campaign.manifest import Manifest
 
 try:  # POSIX advisory locks; elsewhere the runner works without the guard
     import fcntl
@@ -477,7 +477,7 @@ class RunSummary:
 
 def _as_manifest(manifest: Manifest | str | Path) -> Manifest:
     if isinstance(manifest, str | Path):
-        from mira.manifest import load_manifest
+        from mira.campaign.manifest import load_manifest
 
         return load_manifest(Path(manifest))
     return manifest

@@ -21,14 +21,14 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from mira.atomic import write_atomic
 from mira.planners.base import STATUS_ERROR, STATUSES
+from mira.util.atomic import write_atomic
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from mira.campaign import RunSpec
-    from mira.evaluate import Evaluation
+    from mira.campaign.spec import RunSpec
+    from mira.evaluate.mission import Evaluation
 
 SCHEMA_VERSION = "1"
 PART_GLOB = "part-*.parquet"

@@ -9,12 +9,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
+from mira.evaluate.reference import ReferenceLeg, reference_legs
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import Budget, MapUpdate, MissionResult
 from mira.planners.registry import get_spec
-from mira.protocol import DEADLINE_S, PAR_FACTOR
-from mira.reference import ReferenceLeg, reference_legs
-from mira.validate import ValidationReport, validate_mission
+from mira.validate.validator import ValidationReport, validate_mission
 
 
 @dataclass
