@@ -13,7 +13,8 @@ from pathlib import Path
 
 from _common import report
 
-from mira.records.schema import read_frame, records_dir
+from mira.records.io import read_frame
+from mira.records.schema import records_dir
 from mira.run.runner import run_campaign
 from mira.warmup import warm_up
 from mira.workspace import ensure_manifest

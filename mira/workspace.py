@@ -98,7 +98,8 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     from mira.analysis.analyze import analyze
     from mira.campaign.definition import load_definition
     from mira.errors import InputError
-    from mira.records.schema import read_frame, records_dir
+    from mira.records.io import read_frame
+    from mira.records.schema import records_dir
 
     path = experiment_path(experiment, experiments_dir)
     kind = load_definition(str(path), experiments_dir).analysis or path.stem

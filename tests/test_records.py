@@ -14,6 +14,14 @@ from mira.campaign.spec import RunSpec
 from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
+from mira.records.build import (
+    dumps,
+    error_record,
+    record_from_evaluation,
+    strip_event_times,
+    utc_now,
+)
+from mira.records.io import part_files, read_frame, read_records, write_part
 from mira.records.schema import (
     FIELDS,
     LEG_NOT_PLANNED,
@@ -21,16 +29,7 @@ from mira.records.schema import (
     SCHEMA,
     RunInfo,
     content_fields,
-    dumps,
-    error_record,
-    part_files,
-    read_frame,
-    read_records,
-    record_from_evaluation,
     records_dir,
-    strip_event_times,
-    utc_now,
-    write_part,
 )
 from mira.util.provenance import git_state, provenance
 

@@ -21,14 +21,9 @@ from mira.campaign.spec import SEQUENCE_PATROL, MapSpec, Protocol, RunSpec, cano
 from mira.errors import InputError
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
-from mira.records.schema import (
-    content_fields,
-    part_files,
-    read_records,
-    records_dir,
-    strip_event_times,
-    write_part,
-)
+from mira.records.build import strip_event_times
+from mira.records.io import part_files, read_records, write_part
+from mira.records.schema import content_fields, records_dir
 from mira.run.runner import (
     Progress,
     check_results,

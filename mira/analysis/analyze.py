@@ -25,7 +25,7 @@ from mira.analysis.movingai import analyze_movingai
 from mira.analysis.tables import RecordCounter, Table, to_text, write_table
 from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 from mira.errors import InputError
-from mira.planners.base import DEFAULT_PROFILE
+from mira.util.vocab import DEFAULT_PROFILE
 
 Analysis = Callable[[pd.DataFrame, Settings, Path], tuple[list[Table], list[Path]]]
 

@@ -21,7 +21,7 @@ import pandas as pd
 from scipy import stats
 from statsmodels.stats.multitest import multipletests
 
-from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
+from mira.campaign.spec import DEADLINE_S, PAR_FACTOR, par2  # noqa: F401 (S.par2)
 
 MIRA = "mira-prm"
 """The algorithm name of MIRA-PRM in the records."""
@@ -54,14 +54,6 @@ RngLike = np.random.Generator | int | None
 # ---------------------------------------------------------------------------------------------
 # Scores and seed aggregation
 # ---------------------------------------------------------------------------------------------
-
-
-def par2(wall_time_s: Any, validated: Any, deadline_s: float = DEADLINE_S,
-         par_factor: float = PAR_FACTOR) -> FloatArray:
-    """PAR-2 score per run: the wall time when validated, else ``par_factor * deadline_s``."""
-    t = np.asarray(wall_time_s, dtype=float)
-    ok = np.asarray(validated, dtype=bool)
-    return np.where(ok, t, par_factor * deadline_s)
 
 
 def unit_keys_of(df: pd.DataFrame, unit_keys: Sequence[str] | None = None) -> list[str]:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
+from mira.campaign.spec import DEADLINE_S, PAR_FACTOR, par2
 from mira.evaluate.reference import ReferenceLeg, reference_legs
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import Budget, MapUpdate, MissionResult
@@ -31,6 +31,7 @@ class Evaluation:
     wall_time_s: float
     validation: ValidationReport
     reference: list[ReferenceLeg]
+    par_factor: float = PAR_FACTOR
 
     @property
     def within_ceiling(self) -> bool:
@@ -51,8 +52,8 @@ class Evaluation:
 
     @property
     def par2_s(self) -> float:
-        """PAR-2 score: the wall time when validated, else PAR_FACTOR x deadline."""
-        return self.wall_time_s if self.validated else PAR_FACTOR * self.deadline_s
+        """PAR-2 score with the protocol's factor (campaign.spec.par2)."""
+        return par2(self.wall_time_s, self.validated, self.deadline_s, self.par_factor)
 
     @property
     def path_length(self) -> float:
@@ -137,6 +138,7 @@ def evaluate_mission(
     profile: str | None = None,
     updates: Sequence[MapUpdate] = (),
     overrides: dict | None = None,
+    par_factor: float = PAR_FACTOR,
 ) -> Evaluation:
     """Plan `poses` with `algorithm` under the deadline, then validate and reference (untimed).
 
@@ -172,6 +174,7 @@ def evaluate_mission(
         wall_time_s=wall,
         validation=validation,
         reference=reference,
+        par_factor=par_factor,
     )
 
 

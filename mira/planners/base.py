@@ -15,25 +15,21 @@ from typing import Protocol
 import numpy as np
 
 from mira.grid.occupancy import OccupancyGrid
-
-STATUS_OK = "ok"
-STATUS_FAILED = "failed"
-STATUS_TIMEOUT = "timeout"
-STATUS_ERROR = "error"
-STATUSES = (STATUS_OK, STATUS_FAILED, STATUS_TIMEOUT, STATUS_ERROR)
-
-DEFAULT_PROFILE = "default"
-"""The name of every registered algorithm's default profile."""
-
-REASON_NO_PATH = "no_path"
-REASON_DEADLINE = "deadline"
-REASON_CEILING = "ceiling_below_endpoints"
-REASON_LOCAL_MINIMUM = "local_minimum"
-REASON_ITERATION_LIMIT = "iteration_limit"
-REASON_CEILING_EXHAUSTED = "ceiling_exhausted"
-"""The node budget (the resident ceiling, or the profile's own cap without one) is spent."""
-REASON_UNREACHABLE = "unreachable"
-"""The grid holds no path between the leg's poses (proven by a grid search)."""
+from mira.util.vocab import (  # noqa: F401  (the contract's vocabulary, one home: util.vocab)
+    DEFAULT_PROFILE,
+    REASON_CEILING,
+    REASON_CEILING_EXHAUSTED,
+    REASON_DEADLINE,
+    REASON_ITERATION_LIMIT,
+    REASON_LOCAL_MINIMUM,
+    REASON_NO_PATH,
+    REASON_UNREACHABLE,
+    STATUS_ERROR,
+    STATUS_FAILED,
+    STATUS_OK,
+    STATUS_TIMEOUT,
+    STATUSES,
+)
 
 
 @dataclass(frozen=True)

@@ -48,16 +48,9 @@ from mira.evaluate.mission import evaluate_mission, map_versions, merge_reports
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import STATUS_ERROR, STATUS_OK, STATUSES, Budget, MapUpdate
 from mira.planners.registry import REGISTRY, get_spec
-from mira.records.schema import (
-    RunInfo,
-    error_record,
-    part_files,
-    read_part,
-    record_from_evaluation,
-    records_dir,
-    utc_now,
-    write_part,
-)
+from mira.records.build import error_record, record_from_evaluation, utc_now
+from mira.records.io import part_files, read_part, write_part
+from mira.records.schema import RunInfo, records_dir
 from mira.util.atomic import write_atomic
 from mira.util.provenance import provenance
 from mira.validate.validator import ValidationReport, validate_mission
@@ -195,7 +188,8 @@ def run_one(manifest: Manifest, run: RunSpec, measure_memory: bool = False) -> d
             evaluation = evaluate_mission(
                 fmap.grid, poses, run.algorithm, run.rng(), seed=run.seed,
                 node_ceiling=run.node_ceiling, deadline_s=proto.deadline_s,
-                profile=run.profile, overrides=run.overrides_dict(), updates=updates)
+                par_factor=proto.par_factor, profile=run.profile,
+                overrides=run.overrides_dict(), updates=updates)
         except Exception as exc:  # noqa: BLE001 - a broken run must not end the campaign
             return error_record(run, info, _message(exc), node_ceiling=recorded_ceiling(run),
                                 deadline_s=proto.deadline_s, par_factor=proto.par_factor,
