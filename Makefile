@@ -27,6 +27,7 @@ bench: install
 
 lint: install
 	$(BIN)/ruff check mira tests benchmarks
+	$(BIN)/lint-imports
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from _common import report
 
-from mira.analysis import stats
+from mira.analysis import inference
 from mira.workspace import analyze_experiment
 
 
@@ -26,10 +26,10 @@ def main() -> None:
     families = np.repeat(np.array(["maze", "rooms", "random"]), 16)
     values = rng.random(48)
     t0 = time.perf_counter()
-    fast = stats.cluster_bootstrap(values, maps, families, n_resamples=20_000, rng=0)
+    fast = inference.cluster_bootstrap(values, maps, families, n_resamples=20_000, rng=0)
     t_fast = time.perf_counter() - t0
     t0 = time.perf_counter()
-    slow = stats.cluster_bootstrap_slow(values, maps, families, n_resamples=20_000, rng=0)
+    slow = inference.cluster_bootstrap_slow(values, maps, families, n_resamples=20_000, rng=0)
     t_slow = time.perf_counter() - t0
     report("analysis_exp9", [
         {"measure": "mira analyze exp9 (20,000 resamples, all tables and figures)",

@@ -15,7 +15,7 @@ from _common import report
 
 from mira.records.io import read_frame
 from mira.records.schema import records_dir
-from mira.run.runner import run_campaign
+from mira.run.campaign import run_campaign
 from mira.warmup import warm_up
 from mira.workspace import ensure_manifest
 

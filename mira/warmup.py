@@ -97,7 +97,7 @@ def _planners() -> None:
             planner = spec.factory(profile)
             rng = np.random.default_rng(0)
             deadline = time.perf_counter() + 5.0
-            if hasattr(planner, "repair"):
+            if planner.accepts_updates:
                 planner.plan_mission(OccupancyGrid(free), poses, rng, Budget(12), deadline,
                                      updates=[closure])
             else:

@@ -8,7 +8,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mira.campaign.definition import experiment_path, load_design
+from mira.campaign.definition import experiment_path
+from mira.campaign.expand import load_design
 from mira.campaign.manifest import (
     ERROR,
     MANIFEST_FILE,
@@ -72,7 +73,7 @@ def validate_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR
                         results_dir: Path = RESULTS_DIR) -> Validation:
     """Check the frozen manifest against its definition, then the results when there are any."""
     from mira.records.schema import records_dir
-    from mira.run.runner import check_results
+    from mira.run.checks import check_results
 
     path = experiment_path(experiment, experiments_dir)
     design = load_design(str(path), experiments_dir)

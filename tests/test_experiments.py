@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
-from mira.campaign.definition import experiment_path, list_experiments, load_definition, load_design
+from mira.campaign.definition import experiment_path, load_definition
+from mira.campaign.expand import list_experiments, load_design
 from mira.campaign.spec import SEQUENCE_PATROL
 from mira.errors import InputError
 from mira.grid.io import save_grid

@@ -10,13 +10,8 @@ from mira.grid.missions import generate_mission
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import Budget
 from mira.planners.graph.roadmap import graph_astar
-from mira.planners.hg_prm import (
-    HGPRMParams,
-    HGPRMPlanner,
-    LegContext,
-    layered_sample,
-    weighted_graph_astar,
-)
+from mira.planners.hg_graph import HGPRMParams, LegContext, layered_sample, weighted_graph_astar
+from mira.planners.hg_prm import HGPRMPlanner
 from mira.planners.le_hg_prm import LE_HG_PRM_PROFILES, LEHGPRMParams, LEHGPRMPlanner
 from mira.validate.validator import validate_mission
 

@@ -9,6 +9,7 @@ from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.mira_prm import fields as F
+from mira.planners.mira_prm import flow as FL
 from mira.planners.mira_prm.config import MiraConfig
 from mira.planners.mira_prm.guides import mission_guides
 from mira.planners.mira_prm.priors import PriorConfig, build_priors, geometry_field
@@ -91,7 +92,7 @@ def test_pointwise_flow_matches_the_dense_blur(shape):
     guides = mission_guides(grid, poses, 2, d2)
     mp = build_mission_priors(grid, d2, poses, guides)
     ref = build_priors(grid, poses, guides)
-    pointwise = np.array([[F.flow_at(grid.free, mp.row_blur, r, c, mp.wts)
+    pointwise = np.array([[FL.flow_at(grid.free, mp.row_blur, r, c, mp.wts)
                            for c in range(shape[1])] for r in range(shape[0])])
     np.testing.assert_allclose(pointwise, ref.f_m, atol=1e-12)
 

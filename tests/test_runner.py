@@ -24,14 +24,11 @@ from mira.grid.missions import generate_mission
 from mira.records.build import strip_event_times
 from mira.records.io import part_files, read_records, write_part
 from mira.records.schema import content_fields, records_dir
-from mira.run.runner import (
-    Progress,
-    check_results,
-    exclusive,
-    patrol_poses,
-    run_campaign,
-    run_one,
-)
+from mira.run.campaign import run_campaign
+from mira.run.checks import check_results
+from mira.run.one import patrol_poses, run_one
+from mira.run.progress import Progress
+from mira.run.store import exclusive
 
 EXPERIMENT = "t-runner"
 ALGORITHMS = ("astar", "prm", "mira-prm")
@@ -153,7 +150,7 @@ _KILL_SCRIPT = """
 import sys
 sys.path.insert(0, {tests!r})
 from test_runner import small_manifest
-from mira.run.runner import run_campaign
+from mira.run.campaign import run_campaign
 run_campaign(small_manifest(seeds=6), {out!r}, jobs=1, batch_size=3, progress=False)
 """
 

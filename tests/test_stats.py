@@ -1,4 +1,4 @@
-"""Tests for mira.analysis.stats on hand-checked data and the spec's Exp.9 consistency checks."""
+"""mira.analysis.stats and .inference on hand-checked data and the spec's Exp.9 checks."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from scipy import stats as sps
 from statsmodels.stats.multitest import multipletests
 
+from mira.analysis import inference as I
 from mira.analysis import stats as S
 
 # ---------------------------------------------------------------------------------------------
@@ -244,7 +245,7 @@ def test_spec_par2_effects_are_ratios_of_means():
         assert len(p) == 48
         assert round(S.relative_effect(p["baseline"], p["mira"]), 2) == e
     p = S.pair_methods(means, "par2_s", "prm")
-    ci = S.cluster_bootstrap(p[["baseline", "mira"]], p["map_id"], p["family"], "ratio_effect",
+    ci = I.cluster_bootstrap(p[["baseline", "mira"]], p["map_id"], p["family"], "ratio_effect",
                              n_resamples=2000)
     assert round(ci.estimate, 2) == 22.56
     assert ci.low <= ci.estimate <= ci.high
@@ -268,7 +269,7 @@ def effects_with_count(m: int, count: int) -> np.ndarray:
 ])
 def test_spec_exact_sign_flip_p_values_and_holm(m, count, holm3):
     e = effects_with_count(m, count)
-    res = S.sign_flip_test(e)
+    res = I.sign_flip_test(e)
     assert res.exact and res.n_maps == m and res.n_sign_vectors == 2 ** m
     assert res.p_value == count / 2 ** m
     assert res.statistic == pytest.approx(e.mean())
@@ -276,20 +277,20 @@ def test_spec_exact_sign_flip_p_values_and_holm(m, count, holm3):
     signs = np.array(list(itertools.product([-1.0, 1.0], repeat=m)))
     assert int((np.abs(signs @ e / m) >= abs(e.mean()) - 1e-12).sum()) == count
     # Holm of three equal p-values is 3 x p
-    np.testing.assert_allclose(S.holm([res.p_value] * 3), [holm3] * 3, rtol=1e-12)
+    np.testing.assert_allclose(I.holm([res.p_value] * 3), [holm3] * 3, rtol=1e-12)
     # maps with a zero effect (e.g. all 12 maps enumerated) leave p unchanged
-    assert S.sign_flip_test(np.r_[e, np.zeros(12 - m)]).p_value == pytest.approx(res.p_value)
+    assert I.sign_flip_test(np.r_[e, np.zeros(12 - m)]).p_value == pytest.approx(res.p_value)
 
 
 def test_sign_flip_units_drops_maps_without_a_defined_effect():
     # 3 maps x 2 units; maze_0 has no common success (NaN) -> M = 2 effects (1.5 and 3)
     diff = [np.nan, np.nan, 1.0, 2.0, 3.0, np.nan]
     maps = ["maze_0", "maze_0", "rooms_0", "rooms_0", "random_0", "random_0"]
-    eff = S.map_effects(diff, maps)
+    eff = I.map_effects(diff, maps)
     assert eff.to_dict() == {"random_0": 3.0, "rooms_0": 1.5}
-    res = S.sign_flip_units(diff, maps)
+    res = I.sign_flip_units(diff, maps)
     assert (res.n_maps, res.p_value, res.statistic) == (2, 0.5, 2.25)
-    assert S.sign_flip_test([np.nan]).p_value == 1.0
+    assert I.sign_flip_test([np.nan]).p_value == 1.0
 
 
 @given(st.lists(st.floats(-5, 5, allow_nan=False), min_size=1, max_size=10))
@@ -302,16 +303,16 @@ def test_sign_flip_exact_matches_brute_force(effects):
     if np.any(np.abs(t_all - (t_obs - 1e-12)) < 1e-9):
         return
     expected = (t_all >= t_obs - 1e-12).sum() / 2 ** len(e)
-    assert S.sign_flip_test(e).p_value == expected
+    assert I.sign_flip_test(e).p_value == expected
 
 
 def test_sign_flip_monte_carlo_agrees_with_exact_for_many_maps():
     e = np.random.default_rng(3).normal(0.3, 1.0, size=21)
-    exact = S.sign_flip_test(e, exact_max=21)
-    mc = S.sign_flip_test(e, exact_max=20, n_monte_carlo=40_000, rng=5)
+    exact = I.sign_flip_test(e, exact_max=21)
+    mc = I.sign_flip_test(e, exact_max=20, n_monte_carlo=40_000, rng=5)
     assert exact.exact and not mc.exact and mc.n_sign_vectors == 40_000
     assert mc.p_value == pytest.approx(exact.p_value, abs=0.01)
-    assert mc == S.sign_flip_test(e, exact_max=20, n_monte_carlo=40_000, rng=5)
+    assert mc == I.sign_flip_test(e, exact_max=20, n_monte_carlo=40_000, rng=5)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -321,8 +322,8 @@ def test_sign_flip_monte_carlo_agrees_with_exact_for_many_maps():
 
 def test_draw_map_counts_resamples_maps_within_each_family():
     _, maps, fams = cluster_case()
-    clusters = S.map_clusters(maps, fams)
-    counts = S.draw_map_counts(clusters, 1000, np.random.default_rng(0))
+    clusters = I.map_clusters(maps, fams)
+    counts = I.draw_map_counts(clusters, 1000, np.random.default_rng(0))
     assert counts.shape == (1000, 12)
     for fam in FAMILIES:
         assert (counts[:, clusters.families == fam].sum(axis=1) == 4).all()
@@ -332,27 +333,27 @@ def test_draw_map_counts_resamples_maps_within_each_family():
 def test_fast_cluster_bootstrap_equals_slow_loop_on_the_same_draws(estimator):
     values, maps, fams = cluster_case()  # 3 families x 4 maps x 4 missions, dyadic values
     v = values[:, :1] if estimator == "mean" else values
-    clusters = S.map_clusters(maps, fams)
-    counts = S.draw_map_counts(clusters, 400, np.random.default_rng(7))
-    fast = S.cluster_replicates(v, clusters, counts, estimator)
-    slow = S.cluster_replicates_slow(v, clusters, counts, estimator)
+    clusters = I.map_clusters(maps, fams)
+    counts = I.draw_map_counts(clusters, 400, np.random.default_rng(7))
+    fast = I.cluster_replicates(v, clusters, counts, estimator)
+    slow = I.cluster_replicates_slow(v, clusters, counts, estimator)
     np.testing.assert_array_equal(fast, slow)  # exact: dyadic sums do not round
-    ci_fast = S.cluster_bootstrap(v, maps, fams, estimator, n_resamples=400, rng=11)
-    assert ci_fast == S.cluster_bootstrap_slow(v, maps, fams, estimator, n_resamples=400, rng=11)
+    ci_fast = I.cluster_bootstrap(v, maps, fams, estimator, n_resamples=400, rng=11)
+    assert ci_fast == I.cluster_bootstrap_slow(v, maps, fams, estimator, n_resamples=400, rng=11)
     assert ci_fast.low <= ci_fast.estimate <= ci_fast.high
     # general floats: equal up to summation order
     values, maps, fams = cluster_case(dyadic=False)
     v = values[:, :1] if estimator == "mean" else values
-    np.testing.assert_allclose(S.cluster_replicates(v, clusters, counts, estimator),
-                               S.cluster_replicates_slow(v, clusters, counts, estimator),
+    np.testing.assert_allclose(I.cluster_replicates(v, clusters, counts, estimator),
+                               I.cluster_replicates_slow(v, clusters, counts, estimator),
                                rtol=1e-12, atol=1e-12)
 
 
 def test_cluster_bootstrap_with_one_map_per_family_collapses_to_a_point():
     values, maps, fams = cluster_case(maps_per_family=1)
     for estimator in ("diff", "ratio_effect", "q10_diff"):
-        ci = S.cluster_bootstrap(values, maps, fams, estimator, n_resamples=300)
-        slow = S.cluster_bootstrap_slow(values, maps, fams, estimator, n_resamples=300)
+        ci = I.cluster_bootstrap(values, maps, fams, estimator, n_resamples=300)
+        slow = I.cluster_bootstrap_slow(values, maps, fams, estimator, n_resamples=300)
         assert ci == slow
         assert ci.low == ci.estimate == ci.high
 
@@ -360,12 +361,12 @@ def test_cluster_bootstrap_with_one_map_per_family_collapses_to_a_point():
 def test_cluster_bootstrap_hand_checked_two_maps():
     # one family, map a = units (1, 1), map b = units (3, 3): resample means aa -> 1, ab -> 2,
     # bb -> 3 with probabilities 1/4, 1/2, 1/4; the 95 % CI is therefore [1, 3]
-    reps = S.cluster_replicates([1.0, 1.0, 3.0, 3.0], S.map_clusters(list("aabb"), ["f"] * 4),
-                                S.draw_map_counts(S.map_clusters(list("aabb"), ["f"] * 4),
+    reps = I.cluster_replicates([1.0, 1.0, 3.0, 3.0], I.map_clusters(list("aabb"), ["f"] * 4),
+                                I.draw_map_counts(I.map_clusters(list("aabb"), ["f"] * 4),
                                                   4000, np.random.default_rng(0)))
     assert set(np.unique(reps)) == {1.0, 2.0, 3.0}
     assert np.mean(reps == 2.0) == pytest.approx(0.5, abs=0.03)
-    ci = S.cluster_bootstrap([1.0, 1.0, 3.0, 3.0], list("aabb"), ["f"] * 4, n_resamples=4000)
+    ci = I.cluster_bootstrap([1.0, 1.0, 3.0, 3.0], list("aabb"), ["f"] * 4, n_resamples=4000)
     assert (ci.estimate, ci.low, ci.high) == (2.0, 1.0, 3.0)
 
 
@@ -374,22 +375,22 @@ def test_cluster_bootstrap_roster_map_without_units_is_drawn_as_empty():
     values, maps, fams = cluster_case()
     keep = maps != "rooms_3"
     roster = dict(zip(maps, fams, strict=True))
-    clusters = S.map_clusters(maps[keep], fams[keep], roster)
+    clusters = I.map_clusters(maps[keep], fams[keep], roster)
     assert clusters.n_maps == 12
-    counts = S.draw_map_counts(clusters, 300, np.random.default_rng(2))
+    counts = I.draw_map_counts(clusters, 300, np.random.default_rng(2))
     for estimator in ("diff", "ratio_effect", "q10_diff"):
         np.testing.assert_array_equal(
-            S.cluster_replicates(values[keep], clusters, counts, estimator),
-            S.cluster_replicates_slow(values[keep], clusters, counts, estimator))
+            I.cluster_replicates(values[keep], clusters, counts, estimator),
+            I.cluster_replicates_slow(values[keep], clusters, counts, estimator))
     with pytest.raises(ValueError, match="two families"):
-        S.map_clusters(["a", "a"], ["maze", "rooms"])
+        I.map_clusters(["a", "a"], ["maze", "rooms"])
 
 
 def test_clearance_noninferiority():
     values, maps, fams = cluster_case(dyadic=False)
-    same = S.clearance_noninferiority(values[:, 0], values[:, 0], maps, fams, n_resamples=500)
+    same = I.clearance_noninferiority(values[:, 0], values[:, 0], maps, fams, n_resamples=500)
     assert same.ci.estimate == 0.0 and same.noninferior
-    worse = S.clearance_noninferiority(values[:, 0] - 2.0, values[:, 0], maps, fams,
+    worse = I.clearance_noninferiority(values[:, 0] - 2.0, values[:, 0], maps, fams,
                                        n_resamples=500)
     assert worse.ci.high == pytest.approx(-2.0) and not worse.noninferior
 
@@ -401,17 +402,17 @@ def test_clearance_noninferiority():
 
 def test_holm_hand_checked():
     # sorted 0.01, 0.03, 0.04 -> 3 x 0.01 = 0.03, 2 x 0.03 = 0.06, max(0.06, 1 x 0.04) = 0.06
-    np.testing.assert_allclose(S.holm([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06])
-    out = S.holm([0.2, np.nan, 0.3])
+    np.testing.assert_allclose(I.holm([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06])
+    out = I.holm([0.2, np.nan, 0.3])
     assert np.isnan(out[1])
     np.testing.assert_allclose(out[[0, 2]], [0.4, 0.4])
-    assert S.holm([]).shape == (0,)
+    assert I.holm([]).shape == (0,)
 
 
 @settings(max_examples=25)  # statsmodels' Holm runs gc.collect() on every call (slow here)
 @given(st.lists(st.floats(0, 1, allow_nan=False), min_size=1, max_size=25))
 def test_holm_matches_statsmodels(pvalues):
-    got = S.holm(pvalues)
+    got = I.holm(pvalues)
     np.testing.assert_array_equal(got, multipletests(pvalues, method="holm")[1])
     # independent step-down: sorted p_(i) x (m - i), running maximum, capped at 1
     p = np.asarray(pvalues)
@@ -427,10 +428,10 @@ def test_holm_matches_statsmodels(pvalues):
 
 def test_paired_tests_on_all_equal_pairs_do_not_crash():
     x = [0.5, 0.7, 0.9, 1.1]
-    w = S.wilcoxon_test(x, x)
+    w = I.wilcoxon_test(x, x)
     assert (w.n, w.mean_diff, w.p_value) == (4, 0.0, 1.0)
-    assert S.paired_t_test(x, x).p_value == 1.0
-    ci = S.paired_bootstrap_ci(x, x)
+    assert I.paired_t_test(x, x).p_value == 1.0
+    ci = I.paired_bootstrap_ci(x, x)
     assert (ci.estimate, ci.low, ci.high) == (0.0, 0.0, 0.0)
 
 
@@ -438,24 +439,24 @@ def test_wilcoxon_and_t_hand_checked():
     # d = 1..5: all ranks positive; exact two-sided p = 2 / 2^5 = 0.0625
     x = np.array([2.0, 4.0, 6.0, 8.0, 10.0])
     y = x - np.arange(1.0, 6.0)
-    w = S.wilcoxon_test(x, y)
+    w = I.wilcoxon_test(x, y)
     assert w.p_value == pytest.approx(0.0625) and w.mean_diff == 3.0
     # zeros are dropped (zero_method="wilcox"), NaN pairs too
-    w0 = S.wilcoxon_test(np.r_[x, 1.0, np.nan], np.r_[y, 1.0, 2.0])
+    w0 = I.wilcoxon_test(np.r_[x, 1.0, np.nan], np.r_[y, 1.0, 2.0])
     assert w0.p_value == pytest.approx(0.0625) and w0.n == 6
     # d = 1, 2, 3: mean 2, sd 1, t = 2 / (1 / sqrt 3) = 3.4641, df = 2
-    t = S.paired_t_test([1.0, 2.0, 3.0], [0.0, 0.0, 0.0])
+    t = I.paired_t_test([1.0, 2.0, 3.0], [0.0, 0.0, 0.0])
     assert t.statistic == pytest.approx(2 * np.sqrt(3))
     assert t.p_value == pytest.approx(2 * sps.t.sf(2 * np.sqrt(3), 2))
-    assert S.paired_t_test([2.0, 3.0], [1.0, 2.0]).p_value == 0.0  # constant non-zero shift
+    assert I.paired_t_test([2.0, 3.0], [1.0, 2.0]).p_value == 0.0  # constant non-zero shift
 
 
 def test_paired_bootstrap_ci_hand_checked():
     # d = (0, 1): resample means 0, 0.5, 1 with probabilities 1/4, 1/2, 1/4 -> CI [0, 1]
-    ci = S.paired_bootstrap_ci([0.0, 1.0], [0.0, 0.0], n_resamples=10_000)
+    ci = I.paired_bootstrap_ci([0.0, 1.0], [0.0, 0.0], n_resamples=10_000)
     assert (ci.estimate, ci.low, ci.high, ci.n_resamples) == (0.5, 0.0, 1.0, 10_000)
     d = np.random.default_rng(4).normal(1.0, 1.0, 40)
-    ci = S.paired_bootstrap_ci(d, np.zeros(40), rng=9)
+    ci = I.paired_bootstrap_ci(d, np.zeros(40), rng=9)
     se = d.std(ddof=1) / np.sqrt(40)
     assert ci.low == pytest.approx(d.mean() - 1.96 * se, abs=0.1)
     assert ci.high == pytest.approx(d.mean() + 1.96 * se, abs=0.1)
@@ -465,7 +466,7 @@ def test_friedman_and_kendalls_w():
     # perfectly concordant: ranks (1, 2, 3) in every block -> chi2 = n (k - 1) = 8, W = 1,
     # p = exp(-8 / 2) for 2 degrees of freedom
     table = np.array([[1.0, 2.0, 3.0], [0.1, 0.5, 0.7], [5.0, 6.0, 9.0], [2.0, 3.0, 4.0]])
-    res = S.friedman_test(table)
+    res = I.friedman_test(table)
     assert (res.n, res.k) == (4, 3)
     assert res.statistic == pytest.approx(8.0)
     assert res.kendall_w == pytest.approx(1.0)
@@ -473,11 +474,11 @@ def test_friedman_and_kendalls_w():
     # ranks (1,2,3), (1,3,2), (2,1,3): rank sums 4, 6, 8 -> chi2 = 12/(3*3*4) * 116 - 36 = 8/3,
     # W = (8/3) / (3 * 2) = 4/9; a NaN block drops out
     table = np.array([[1.0, 2.0, 3.0], [1.0, 3.0, 2.0], [2.0, 1.0, 3.0], [np.nan, 1.0, 2.0]])
-    res = S.friedman_test(table)
+    res = I.friedman_test(table)
     assert res.n == 3
     assert res.statistic == pytest.approx(8 / 3)
     assert res.kendall_w == pytest.approx(4 / 9)
-    flat = S.friedman_test(np.ones((4, 5)))
+    flat = I.friedman_test(np.ones((4, 5)))
     assert (flat.statistic, flat.p_value, flat.kendall_w) == (0.0, 1.0, 0.0)
     with pytest.raises(ValueError):
-        S.friedman_test(np.ones((4, 2)))
+        I.friedman_test(np.ones((4, 2)))

@@ -121,7 +121,7 @@ def test_cap_keeps_all_doors_first_then_junctions_then_nearest_aisles():
 
 
 def test_all_doors_kept_in_a_leg_of_le_hg_prm():
-    from mira.planners.hg_prm import LegContext
+    from mira.planners.hg_graph import LegContext
     from mira.planners.le_hg_prm import LEHGPRMParams, structure_seeds
 
     free = np.ones((30, 61), dtype=bool)

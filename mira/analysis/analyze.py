@@ -11,7 +11,7 @@ from typing import Any
 
 import pandas as pd
 
-from mira.analysis import stats as S
+from mira.analysis import inference as I
 from mira.analysis.exp1 import analyze_exp1
 from mira.analysis.exp2 import analyze_exp2
 from mira.analysis.exp3 import analyze_exp3
@@ -125,7 +125,7 @@ def record_counter(experiment: str, records: pd.DataFrame, expected_keys: Iterab
 def _settings(protocol: Any, resamples: int | None, seed: int,
               counter: RecordCounter) -> Settings:
     """Analysis settings from the manifest protocol (None: the paper's defaults)."""
-    default_b = getattr(protocol, "resamples", None) or S.N_CLUSTER_BOOTSTRAP
+    default_b = getattr(protocol, "resamples", None) or I.N_CLUSTER_BOOTSTRAP
     b = int(resamples if resamples is not None else default_b)
     if b < 1:
         raise InputError(f"resamples must be a positive integer, got {b}")

@@ -26,6 +26,7 @@ import pandas as pd
 from matplotlib.ticker import NullFormatter
 
 from mira.analysis import figures, paper_dev
+from mira.analysis import inference as I
 from mira.analysis import stats as S
 from mira.analysis.exp9 import Settings, check_columns, ordered
 from mira.analysis.tables import Coverage, Table
@@ -240,8 +241,8 @@ def paired_row(units: pd.DataFrame, ep: Endpoint, condition: str, baseline: str,
                settings: Settings) -> dict:
     """One contrast before Holm: means, difference, CI, Wilcoxon and paired-t p."""
     x, y = paired_values(units, ep, baseline, mira)
-    wil, tt = S.wilcoxon_test(x, y), S.paired_t_test(x, y)
-    ci = S.paired_bootstrap_ci(x, y, settings.resamples, settings.seed)
+    wil, tt = I.wilcoxon_test(x, y), I.paired_t_test(x, y)
+    ci = I.paired_bootstrap_ci(x, y, settings.resamples, settings.seed)
     return {"endpoint": ep.key, "condition": condition, "baseline": baseline, "n": len(x),
             "mira_mean": float(np.mean(x)) if len(x) else np.nan,
             "baseline_mean": float(np.mean(y)) if len(y) else np.nan,
@@ -265,8 +266,8 @@ def pairwise(units: pd.DataFrame, endpoints: Sequence[Endpoint], conditions: Seq
             rows += [paired_row(sub, ep, cond, b, mira, settings) for b in baselines
                      if b in present and b != mira]
         block = pd.DataFrame(rows, columns=PAIR_COLUMNS)
-        block["p_wilcoxon_holm"] = S.holm(block["p_wilcoxon"].to_numpy(float))
-        block["p_t_holm"] = S.holm(block["p_t"].to_numpy(float))
+        block["p_wilcoxon_holm"] = I.holm(block["p_wilcoxon"].to_numpy(float))
+        block["p_t_holm"] = I.holm(block["p_t"].to_numpy(float))
         blocks.append(block)
     return pd.concat(blocks, ignore_index=True) if blocks else pd.DataFrame(columns=PAIR_COLUMNS)
 

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from mira.analysis import development as D
+from mira.analysis import inference as I
 from mira.analysis import paper_dev as P
 from mira.analysis import stats as S
 from mira.analysis.exp9 import Settings, ordered
@@ -100,7 +101,7 @@ def friedman_row(units: pd.DataFrame, levels: pd.DataFrame, factor: str,
            "chi2": np.nan, "p_value": np.nan, "kendall_w": np.nan, "p_holm": np.nan}
     if len(conds) < 3:
         return row
-    res = S.friedman_test(block_table(units[units["condition"].isin(conds)], conds, ep.column))
+    res = I.friedman_test(block_table(units[units["condition"].isin(conds)], conds, ep.column))
     row.update(blocks=res.n, chi2=res.statistic, p_value=res.p_value, kendall_w=res.kendall_w)
     return row
 
@@ -111,7 +112,7 @@ def friedman_frame(units: pd.DataFrame, levels: pd.DataFrame) -> pd.DataFrame:
     for ep in ENDPOINTS:
         block = pd.DataFrame([friedman_row(units, levels, f, ep) for f in factor_order(levels)],
                              columns=FRIEDMAN_COLUMNS)
-        block["p_holm"] = S.holm(block["p_value"].to_numpy(float))
+        block["p_holm"] = I.holm(block["p_value"].to_numpy(float))
         blocks.append(block)
     return pd.concat(blocks, ignore_index=True)
 

@@ -1,7 +1,8 @@
 """Exp.9 (frozen holdout) analysis: Tables 3 and 4, resource compliance, clearance, figures.
 
 Definitions: spec experiments.md sections 4-5 ("Frozen"). Everything statistical goes through
-``mira.analysis.stats``; this module selects records, pairs units and lays out the tables.
+``mira.analysis.stats`` and ``mira.analysis.inference``; this module selects records, pairs
+units and lays out the tables.
 Table 3, Table 4 and the clearance table use the ``core`` condition; the resource table uses
 every record with a node ceiling (the 120 row comes from ``core``).
 
@@ -20,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from mira.analysis import figures, paper
+from mira.analysis import inference as I
 from mira.analysis import stats as S
 from mira.analysis.tables import Coverage, RecordCounter, Table
 from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
@@ -46,7 +48,7 @@ class Settings:
     par_factor: float = PAR_FACTOR
     protocol_k: int | None = None
     """Seeds per unit the protocol prescribed (Exp.9: 5), if known."""
-    resamples: int = S.N_CLUSTER_BOOTSTRAP
+    resamples: int = I.N_CLUSTER_BOOTSTRAP
     seed: int = 0
     counter: RecordCounter = field(default_factory=RecordCounter)
 
@@ -221,13 +223,13 @@ def point_effect(pairs: pd.DataFrame, kind: str) -> float:
 
 
 def bootstrap_ci(pairs: pd.DataFrame, kind: str, settings: Settings,
-                 roster: Mapping[str, str]) -> S.BootstrapCI:
+                 roster: Mapping[str, str]) -> I.BootstrapCI:
     """Topology-stratified map-cluster bootstrap CI of the endpoint's estimator."""
     if kind == PP:
         values, est = 100 * pairs[["mira", "baseline"]].to_numpy(float), "diff"
     else:
         values, est = pairs[["baseline", "mira"]].to_numpy(float), "ratio_effect"
-    return S.cluster_bootstrap(values, pairs["map_id"].to_numpy(object),
+    return I.cluster_bootstrap(values, pairs["map_id"].to_numpy(object),
                                pairs["family"].to_numpy(object), est, settings.resamples,
                                settings.seed, roster)
 
@@ -253,7 +255,7 @@ def contrast_row(endpoint: Endpoint, baseline: str, settings: Settings,
     if pairs.empty:
         return row
     ci = bootstrap_ci(pairs, endpoint.kind, settings, roster)
-    test = S.sign_flip_units(unit_differences(pairs, endpoint.kind), pairs["map_id"],
+    test = I.sign_flip_units(unit_differences(pairs, endpoint.kind), pairs["map_id"],
                              rng=settings.seed)
     row.update(effect=point_effect(pairs, endpoint.kind), ci_low=ci.low, ci_high=ci.high,
                p_raw=test.p_value if test.n_maps else np.nan, n_maps=test.n_maps)
@@ -266,7 +268,7 @@ def effects_frame(eps: list[Endpoint], settings: Settings,
     blocks = []
     for ep in eps:
         block = pd.DataFrame([contrast_row(ep, b, settings, roster) for b in ep.pairs])
-        block["p_holm"] = S.holm(block["p_raw"].to_numpy(float))
+        block["p_holm"] = I.holm(block["p_raw"].to_numpy(float))
         blocks.append(block)
     out = pd.concat(blocks, ignore_index=True)
     labels = {paper.label(b): b for ep in eps for b in ep.pairs}
@@ -330,10 +332,10 @@ def clearance_row(core: pd.DataFrame, baseline: str, settings: Settings,
     pairs = S.common_success_pairs(core, baseline, "min_clearance")
     row = {"baseline": paper.label(baseline), "n_units": len(pairs), "median_diff": np.nan,
            "q10_diff": np.nan, "ci_low": np.nan, "ci_high": np.nan,
-           "margin": S.CLEARANCE_MARGIN, "verdict": "not estimable"}
+           "margin": I.CLEARANCE_MARGIN, "verdict": "not estimable"}
     if pairs.empty:
         return row
-    ni = S.clearance_noninferiority(pairs["mira"], pairs["baseline"], pairs["map_id"],
+    ni = I.clearance_noninferiority(pairs["mira"], pairs["baseline"], pairs["map_id"],
                                     pairs["family"], n_resamples=settings.resamples,
                                     rng=settings.seed, roster=roster)
     row.update(median_diff=float(np.median(S.advantage(pairs, lower_is_better=False))),
@@ -350,7 +352,7 @@ def clearance_table(core: pd.DataFrame, settings: Settings, roster: Mapping[str,
              "unit value: median minimum clearance over the common-success seeds; median_diff "
              "= median over units of MIRA - baseline",
              f"non-inferior when the lower 95% bound of q10(MIRA) - q10(baseline) >= "
-             f"{S.CLEARANCE_MARGIN} cells (map-cluster bootstrap, {settings.resamples} "
+             f"{I.CLEARANCE_MARGIN} cells (map-cluster bootstrap, {settings.resamples} "
              f"resamples, seed {settings.seed})")
     formats = {k: ".3f" for k in ("median_diff", "q10_diff", "ci_low", "ci_high")}
     return Table("clearance", "Minimum-clearance non-inferiority", frame, notes,

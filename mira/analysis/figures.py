@@ -1,8 +1,8 @@
 """Analysis figures (matplotlib Agg): paired-mean dumbbells, rainclouds, time vs path ratio.
 
 The functions take prepared numbers (the experiment modules compute them through
-``mira.analysis.stats``) and write a PNG atomically; jitter uses a seeded generator, so a
-figure is the same for the same inputs and seed.
+``mira.analysis.stats`` and ``mira.analysis.inference``) and write a PNG atomically; jitter
+uses a seeded generator, so a figure is the same for the same inputs and seed.
 """
 
 from __future__ import annotations

@@ -196,7 +196,7 @@ ResultsDirOpt = Annotated[Path, typer.Option("--results-dir", help="Folder of ru
 @app.command("list")
 def list_cmd(experiments_dir: ExperimentsDirOpt = Path("experiments")) -> None:
     """List the experiment definitions: run keys, records and the measured run time."""
-    from mira.campaign.definition import list_experiments
+    from mira.campaign.expand import list_experiments
 
     rows = list_experiments(experiments_dir)
     typer.echo(f"{'experiment':14s} {'run keys':>9s} {'records':>9s}  {'run time':14s}  title")
@@ -258,7 +258,7 @@ def run_cmd(
     results_dir: ResultsDirOpt = Path("results"),
 ) -> None:
     """Run an experiment's keys in parallel (resumes: recorded keys are skipped)."""
-    from mira.run.runner import run_campaign
+    from mira.run.campaign import run_campaign
     from mira.workspace import ensure_manifest
 
     if jobs < 1:

@@ -6,6 +6,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -126,6 +127,48 @@ def _num(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
+def fresh_grid(grid: OccupancyGrid) -> OccupancyGrid:
+    """A cache-free copy of `grid` (same cells, resolution, name and meta): a run planning on
+    it pays for its own clearance and component maps, whatever ran before it in this process,
+    and pickling it ships no cached arrays."""
+    return OccupancyGrid(grid.free, grid.resolution, grid.name, dict(grid.meta))
+
+
+@dataclass(frozen=True)
+class PlanningCall:
+    """A planner set up for one map: the call `evaluate_mission` times (and a memory pass
+    may repeat untimed). Built by `planning_call`."""
+
+    planner: Any
+    grid: OccupancyGrid
+    """The cache-free copy of the map it plans on (`fresh_grid`)."""
+    budget: Budget
+    node_ceiling: int | None
+    """The ceiling it honours: None for ceiling-exempt planners (they record no ceiling)."""
+    updates: Sequence[MapUpdate] = ()
+
+    def __call__(self, poses: np.ndarray, rng: np.random.Generator,
+                 deadline: float) -> MissionResult:
+        """Plan the mission `poses` until the absolute `deadline` (time.perf_counter)."""
+        if self.updates:
+            return self.planner.plan_mission(self.grid, poses, rng, self.budget, deadline,
+                                             updates=self.updates)
+        return self.planner.plan_mission(self.grid, poses, rng, self.budget, deadline)
+
+
+def planning_call(grid: OccupancyGrid, algorithm: str, *, profile: str | None = None,
+                  overrides: dict | None = None, node_ceiling: int | None = None,
+                  updates: Sequence[MapUpdate] = ()) -> PlanningCall:
+    """A fresh planner for `algorithm` (profile, overrides) with its budget, on a cache-free
+    copy of `grid`; the ceiling is dropped for ceiling-exempt planners."""
+    spec = get_spec(algorithm)
+    planner = spec.factory(profile, overrides)
+    if not spec.honours_ceiling:
+        node_ceiling = None  # ceiling-exempt planners record no ceiling
+    return PlanningCall(planner, fresh_grid(grid), Budget(node_ceiling=node_ceiling),
+                        node_ceiling, updates)
+
+
 def evaluate_mission(
     grid: OccupancyGrid,
     poses: np.ndarray,
@@ -145,29 +188,19 @@ def evaluate_mission(
     With `updates` (closures between legs, for planners that accept them) each leg is
     validated and referenced on the map as it was when that leg was planned.
     """
-    spec = get_spec(algorithm)
-    planner = spec.factory(profile, overrides)
-    if not spec.honours_ceiling:
-        node_ceiling = None  # ceiling-exempt planners record no ceiling
+    call = planning_call(grid, algorithm, profile=profile, overrides=overrides,
+                         node_ceiling=node_ceiling, updates=updates)
     poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-    budget = Budget(node_ceiling=node_ceiling)
-    # A cache-free view of the map: every run pays for its own clearance and component maps
-    # inside the timer, whatever ran before it in this process.
-    fresh = OccupancyGrid(grid.free, grid.resolution, grid.name, dict(grid.meta))
     t0 = time.perf_counter()
-    if updates:
-        result = planner.plan_mission(fresh, poses, rng, budget, t0 + deadline_s,
-                                      updates=updates)
-    else:
-        result = planner.plan_mission(fresh, poses, rng, budget, t0 + deadline_s)
+    result = call(poses, rng, t0 + deadline_s)
     wall = time.perf_counter() - t0
     legs = [leg.waypoints for leg in result.legs]
     validation, reference = _check_by_map_version(grid, poses, legs, updates)
     return Evaluation(
         algorithm=algorithm,
-        profile=planner.profile,
+        profile=call.planner.profile,
         seed=seed,
-        node_ceiling=node_ceiling,
+        node_ceiling=call.node_ceiling,
         deadline_s=deadline_s,
         poses=poses,
         result=result,
@@ -193,17 +226,27 @@ def map_versions(grid: OccupancyGrid, n_legs: int,
     return spans
 
 
+def validate_by_map_version(grid: OccupancyGrid, poses: np.ndarray,
+                            legs: Sequence[np.ndarray], updates: Sequence[MapUpdate] = ()
+                            ) -> ValidationReport:
+    """Validate delivered legs, each on the map as it was when that leg was planned (the
+    closed map from a closure on); without updates, on `grid` itself."""
+    if not updates:
+        return validate_mission(grid, poses, legs)
+    spans = map_versions(grid, len(poses) - 1, updates)
+    return merge_reports([validate_mission(g, poses[a:b + 1], legs[a:b]) for a, b, g in spans])
+
+
 def _check_by_map_version(grid: OccupancyGrid, poses: np.ndarray, legs: list[np.ndarray],
                           updates: Sequence[MapUpdate]
                           ) -> tuple[ValidationReport, list[ReferenceLeg]]:
-    n_legs = len(poses) - 1
+    validation = validate_by_map_version(grid, poses, legs, updates)
     if not updates:
-        return validate_mission(grid, poses, legs), reference_legs(grid, poses)
-    reports, reference = [], []
-    for a, b, g in map_versions(grid, n_legs, updates):
-        reports.append(validate_mission(g, poses[a:b + 1], legs[a:b]))
+        return validation, reference_legs(grid, poses)
+    reference = []
+    for a, b, g in map_versions(grid, len(poses) - 1, updates):
         reference.extend(reference_legs(g, poses[a:b + 1]))
-    return merge_reports(reports), reference
+    return validation, reference
 
 
 def merge_reports(reports: list[ValidationReport]) -> ValidationReport:

@@ -9,21 +9,18 @@ import numpy as np
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_NO_PATH,
-    Budget,
     Counters,
     LegResult,
-    MissionResult,
     TimeBreakdown,
     failed_leg,
-    mission_status,
-    run_legs,
 )
 from mira.planners.geometry.astar_grid import astar
 from mira.planners.geometry.collision import polyline_length
 from mira.planners.geometry.shortcut import shortcut_path
+from mira.planners.legwise import LegwisePlanner, Mission
 
 
-class AStarPlanner:
+class AStarPlanner(LegwisePlanner):
     """Deterministic 8-connected grid A* (no corner cutting), leg by leg; nothing persists.
 
     The deadline is checked between legs: one grid search on a 96x128 map takes about a
@@ -32,6 +29,8 @@ class AStarPlanner:
 
     name = "astar"
     profile = "default"
+    honours_ceiling = False
+    accepts_updates = False
 
     def _plan_leg(self, grid: OccupancyGrid, s: np.ndarray, t: np.ndarray, counters: Counters,
                   times: TimeBreakdown) -> LegResult:
@@ -52,22 +51,6 @@ class AStarPlanner:
                          search_expansions=res.expansions, time_s=t2 - t0,
                          diagnostics={"grid_length": res.length})
 
-    def plan_mission(
-        self,
-        grid: OccupancyGrid,
-        poses: np.ndarray,
-        rng: np.random.Generator,
-        budget: Budget,
-        deadline: float,
-    ) -> MissionResult:
-        """Plan each leg with grid A* and shortcut it."""
-        poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-        counters = Counters()
-        times = TimeBreakdown()
-
-        def leg(j: int) -> tuple[LegResult, bool]:
-            return self._plan_leg(grid, poses[j], poses[j + 1], counters, times), False
-
-        legs, timed_out = run_legs(len(poses) - 1, deadline, leg)
-        status, reason = mission_status(legs, len(poses) - 1, timed_out)
-        return MissionResult(status, reason, legs, counters, times)
+    def _leg(self, m: Mission, state: None, j: int) -> tuple[LegResult, bool]:
+        """Plan leg j with grid A* and shortcut it."""
+        return self._plan_leg(m.grid, *m.ends(j), m.counters, m.times), False

@@ -8,9 +8,9 @@ deadline, and return a `MissionResult`.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 
@@ -120,10 +120,19 @@ class MissionResult:
 
 
 class Planner(Protocol):
-    """The interface every registered planner implements."""
+    """The interface every registered planner implements.
+
+    Capabilities are declared, not inferred: `honours_ceiling` says a resident-node ceiling
+    binds the planner (the registry records no ceiling for the others), `accepts_updates`
+    says it can take map updates (closures) between legs. Every planner takes the `updates`
+    argument; one that does not accept updates raises ValueError for a non-empty sequence
+    (`check_updates`).
+    """
 
     name: str
     profile: str
+    honours_ceiling: ClassVar[bool]
+    accepts_updates: ClassVar[bool]
 
     def plan_mission(
         self,
@@ -132,9 +141,18 @@ class Planner(Protocol):
         rng: np.random.Generator,
         budget: Budget,
         deadline: float,
+        updates: Sequence[MapUpdate] = (),
     ) -> MissionResult:
-        """Plan every leg of `poses` in order; `deadline` is an absolute `time.perf_counter()`."""
+        """Plan every leg of `poses` in order; `deadline` is an absolute `time.perf_counter()`;
+        `updates` close cells before the legs they name."""
         ...
+
+
+def check_updates(planner: Planner, updates: Sequence[MapUpdate]) -> None:
+    """ValueError when `updates` is non-empty and the planner does not accept map updates."""
+    if len(updates) and not planner.accepts_updates:
+        raise ValueError(f"planner '{planner.name}' does not accept map updates "
+                         f"({len(updates)} given)")
 
 
 def past(deadline: float) -> bool:

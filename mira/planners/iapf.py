@@ -22,18 +22,15 @@ from mira.planners.base import (
     REASON_DEADLINE,
     REASON_ITERATION_LIMIT,
     REASON_LOCAL_MINIMUM,
-    Budget,
-    Counters,
     LegResult,
     MissionResult,
     TimeBreakdown,
     failed_leg,
-    mission_status,
     past,
-    run_legs,
 )
 from mira.planners.geometry.collision import polyline_length, segment_free
 from mira.planners.geometry.shortcut import shortcut_path
+from mira.planners.legwise import LegwisePlanner, Mission
 
 CHUNK_STEPS = 256
 """Steps the kernel runs between two deadline checks (a chunk costs well under a millisecond)."""
@@ -384,7 +381,15 @@ class _LegState:
 _REASONS = {_LOCAL_MINIMUM: REASON_LOCAL_MINIMUM, _ITERATION_LIMIT: REASON_ITERATION_LIMIT}
 
 
-class IAPFPlanner:
+@dataclass
+class _FieldMission:
+    """IAPF's mission state: the clearance gradient (one per map) and every leg's raw path."""
+
+    clear_grad: tuple[np.ndarray, np.ndarray]
+    raw_paths: list[np.ndarray]
+
+
+class IAPFPlanner(LegwisePlanner):
     """Improved artificial potential field planner: a 2D grid adaptation (comparators.md s.11).
 
     Source status: MIRA's ref12 could not be identified with certainty; this adapts the
@@ -399,39 +404,31 @@ class IAPFPlanner:
 
     name = "iapf"
     profile = "default"
+    honours_ceiling = False
+    accepts_updates = False
 
     def __init__(self, params: IAPFParams | None = None) -> None:
         """A planner with the given profile (default: the spec's defaults)."""
         self.params = params or IAPFParams()
 
-    def plan_mission(
-        self,
-        grid: OccupancyGrid,
-        poses: np.ndarray,
-        rng: np.random.Generator,
-        budget: Budget,
-        deadline: float,
-    ) -> MissionResult:
-        """Plan each leg by field descent with escapes, then shortcut it; later legs go on."""
-        poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-        counters = Counters()
-        times = TimeBreakdown()
-        raw_paths: list[np.ndarray] = []
-        clear_grad = field_gradient(grid.clearance)
+    def _start(self, m: Mission) -> _FieldMission:
+        """The clearance gradient, shared by every leg's adaptive steps and escapes."""
+        return _FieldMission(field_gradient(m.grid.clearance), [])
 
-        def plan(j: int) -> tuple[LegResult, bool]:
-            leg, raw = self._plan_leg(grid, poses[j], poses[j + 1], clear_grad, deadline, times)
-            raw_paths.append(raw)
-            counters.collision_checks += leg.collision_checks
-            counters.search_expansions += leg.search_expansions
-            return leg, leg.failure_reason == REASON_DEADLINE
+    def _leg(self, m: Mission, state: _FieldMission, j: int) -> tuple[LegResult, bool]:
+        """Leg j by field descent with escapes, then shortcut; later legs go on after it."""
+        s, t = m.ends(j)
+        leg, raw = self._plan_leg(m.grid, s, t, state.clear_grad, m.deadline, m.times)
+        state.raw_paths.append(raw)
+        m.counters.collision_checks += leg.collision_checks
+        m.counters.search_expansions += leg.search_expansions
+        return leg, leg.failure_reason == REASON_DEADLINE
 
-        legs, timed_out = run_legs(len(poses) - 1, deadline, plan)
-        status, reason = mission_status(legs, len(poses) - 1, timed_out)
-        return MissionResult(status, reason, legs, counters, times,
-                             diagnostics={"escapes": sum(int(leg.diagnostics.get("escapes", 0))
-                                                         for leg in legs)},
-                             artifacts={"raw_paths": raw_paths})
+    def _finish(self, m: Mission, state: _FieldMission, result: MissionResult) -> None:
+        """Escapes over the legs; the raw (pre-shortcut) paths for figures."""
+        result.diagnostics = {"escapes": sum(int(leg.diagnostics.get("escapes", 0))
+                                             for leg in result.legs)}
+        result.artifacts = {"raw_paths": state.raw_paths}
 
     def _plan_leg(self, grid: OccupancyGrid, s: np.ndarray, t: np.ndarray,
                   clear_grad: tuple[np.ndarray, np.ndarray], deadline: float,

@@ -11,22 +11,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners.base import Budget, MissionResult, TimeBreakdown
+from mira.planners.base import MissionResult, TimeBreakdown
 from mira.planners.graph.structure import StructureParams, cap_structure, extract_structure
-from mira.planners.hg_prm import (
-    HGPRMParams,
-    LegContext,
-    LegOutcome,
-    LegSeeds,
-    heuristic_excess,
-    plan_leg,
-    run_per_query_mission,
-)
+from mira.planners.hg_graph import HGPRMParams, LegContext, heuristic_excess
+from mira.planners.hg_prm import HGPRMPlanner, LegOutcome, LegSeeds, plan_leg
+from mira.planners.legwise import Mission
 
 
 @dataclass(frozen=True)
@@ -83,7 +78,7 @@ def structure_seeds(ctx: LegContext, p: LEHGPRMParams) -> LegSeeds:
 
 
 @dataclass
-class LEHGPRMPlanner:
+class LEHGPRMPlanner(HGPRMPlanner):
     """LE-HG-PRM, a clearly labelled 2D adaptation of the structure-aware HG-PRM.
 
     Source status: Wang et al., "LE-HG-PRM" (Robotics 2026, 15(7), 122) could not be read; the
@@ -91,8 +86,12 @@ class LEHGPRMPlanner:
     graph per query. Adapted for 2D grids [DC]: ridge cells of the clearance map give doors
     (C <= 2.5, all kept), junctions (>= 3 ridge neighbours) and aisle samples (spacing 6),
     capped at 0.5 n_le and chained by structure edges (4 nearest); HG-PRM (also a 2D
-    adaptation) does the rest. Structure is extracted per query; ceiling-exempt.
+    adaptation) does the rest. Structure is extracted per query; ceiling-exempt. The mission
+    loop is HG-PRM's (a fresh graph per leg); only the leg's seeds differ.
     """
+
+    honours_ceiling: ClassVar[bool] = False
+    accepts_updates: ClassVar[bool] = False
 
     params: LEHGPRMParams = field(default_factory=LEHGPRMParams)
     profile: str = "default"
@@ -109,9 +108,7 @@ class LEHGPRMPlanner:
         return plan_leg(grid, s, t, rng, self.params.hg, deadline, times,
                         seed_fn=lambda ctx: structure_seeds(ctx, self.params))
 
-    def plan_mission(self, grid: OccupancyGrid, poses: np.ndarray, rng: np.random.Generator,
-                     budget: Budget, deadline: float) -> MissionResult:
-        """Plan every leg on a fresh per-query graph (the ceiling does not apply)."""
-        result = run_per_query_mission(grid, poses, rng, budget, deadline, self.plan_leg)
+    def _finish(self, m: Mission, state: Any, result: MissionResult) -> None:
+        """HG-PRM's mission diagnostics, plus the per-query node count n_le."""
+        super()._finish(m, state, result)
         result.diagnostics["n_le"] = self.params.n_le
-        return result

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -18,20 +19,17 @@ from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_CEILING,
     REASON_NO_PATH,
-    STATUS_FAILED,
     Budget,
     Counters,
     LegResult,
     MissionResult,
     TimeBreakdown,
     failed_leg,
-    mission_status,
-    past,
-    run_legs,
 )
 from mira.planners.geometry.collision import polyline_length
 from mira.planners.geometry.shortcut import shortcut_path
 from mira.planners.graph.roadmap import Roadmap, RoadmapView
+from mira.planners.legwise import LegwisePlanner, Mission
 
 DEV_NODES = 420
 """Roadmap size without a ceiling (the development default; Exp.5's full rebuild has 420)."""
@@ -81,8 +79,11 @@ def run_leg_query(grid: OccupancyGrid, rm: Roadmap, s: int, t: int, times: TimeB
 
 
 @dataclass
-class PRMPlanner:
+class PRMPlanner(LegwisePlanner):
     """Uniform PRM with a fixed k (`k=None`: PRM*'s k from the roadmap size)."""
+
+    honours_ceiling: ClassVar[bool] = True
+    accepts_updates: ClassVar[bool] = False
 
     name: str = "prm"
     profile: str = "default"
@@ -110,63 +111,77 @@ class PRMPlanner:
         times.connection += time.perf_counter() - t1
         return rm
 
-    def plan_mission(self, grid: OccupancyGrid, poses: np.ndarray, rng: np.random.Generator,
-                     budget: Budget, deadline: float) -> MissionResult:
-        """Build one roadmap, then answer every leg from it."""
-        poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-        reserved = unique_poses(poses)
-        n = self.roadmap_size(budget)
-        counters, times = Counters(), TimeBreakdown()
-        if len(reserved) > n:
-            return MissionResult(STATUS_FAILED, REASON_CEILING, [], counters, times)
-        rm = self.build(grid, reserved, n, rng, times)
-        index = {tuple(c): i for i, c in enumerate(reserved.tolist())}
-        legs, timed_out = run_legs(len(poses) - 1, deadline, lambda j: (run_leg_query(
-            grid, rm, index[tuple(poses[j].tolist())], index[tuple(poses[j + 1].tolist())],
-            times, counters), False))
+    def _refusal(self, m: Mission) -> str | None:
+        """The roadmap cannot hold the reserved mission poses."""
+        return REASON_CEILING if len(unique_poses(m.poses)) > self.roadmap_size(m.budget) else None
+
+    def _start(self, m: Mission) -> tuple[Roadmap, dict[tuple[int, int], int]]:
+        """Build one roadmap for the whole mission; index its reserved pose nodes."""
+        reserved = unique_poses(m.poses)
+        rm = self.build(m.grid, reserved, self.roadmap_size(m.budget), m.rng, m.times)
+        return rm, {tuple(c): i for i, c in enumerate(reserved.tolist())}
+
+    def _leg(self, m: Mission, state: tuple[Roadmap, dict[tuple[int, int], int]],
+             j: int) -> tuple[LegResult, bool]:
+        """Answer leg j from the mission's roadmap."""
+        rm, index = state
+        s, t = (index[tuple(p.tolist())] for p in m.ends(j))
+        return run_leg_query(m.grid, rm, s, t, m.times, m.counters), False
+
+    def _finish(self, m: Mission, state: tuple[Roadmap, dict[tuple[int, int], int]],
+                result: MissionResult) -> None:
+        """Roadmap counters, k and the final roadmap."""
+        rm, _ = state
+        counters = m.counters
         counters.nodes_initial = rm.n
         counters.nodes_resident_max = rm.resident_max
         counters.edges = rm.n_edges
         counters.collision_checks += rm.collision_checks
-        status, reason = mission_status(legs, len(poses) - 1, timed_out)
-        return MissionResult(status, reason, legs, counters, times,
-                             diagnostics={"k": self.k_for(rm.n)},
-                             artifacts=RoadmapView.of(rm, [], None))
+        result.diagnostics = {"k": self.k_for(rm.n)}
+        result.artifacts = RoadmapView.of(rm, [], None)
+
+
+@dataclass
+class _Rebuilds:
+    """PRM-Rebuild's mission state: the per-leg roadmap size and the nodes built so far."""
+
+    n: int
+    built: int = 0
 
 
 @dataclass
 class PRMRebuildPlanner(PRMPlanner):
     """A fresh uniform PRM for every leg, discarded after it: quantifies the value of reuse."""
 
+    honours_ceiling: ClassVar[bool] = True
+    accepts_updates: ClassVar[bool] = False
+
     name: str = "prm-rebuild"
 
-    def plan_mission(self, grid: OccupancyGrid, poses: np.ndarray, rng: np.random.Generator,
-                     budget: Budget, deadline: float) -> MissionResult:
-        """Build, query and discard one roadmap per leg."""
-        poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-        n = self.roadmap_size(budget)
-        counters, times = Counters(), TimeBreakdown()
-        if n < 2:
-            return MissionResult(STATUS_FAILED, REASON_CEILING, [], counters, times)
-        legs: list[LegResult] = []
-        timed_out = False
-        built = 0
-        for j in range(len(poses) - 1):
-            if past(deadline):
-                timed_out = True
-                break
-            reserved = unique_poses(poses[j:j + 2])
-            rm = self.build(grid, reserved, n, rng, times)
-            built += rm.n
-            s = rm.index_of(tuple(poses[j]))
-            t = rm.index_of(tuple(poses[j + 1]))
-            legs.append(run_leg_query(grid, rm, s, t, times, counters))
-            counters.collision_checks += rm.collision_checks
-            counters.nodes_resident_max = max(counters.nodes_resident_max, rm.resident_max)
-            counters.edges = rm.n_edges
-            if j == 0:
-                counters.nodes_initial = rm.n
-        counters.nodes_added = built - counters.nodes_initial
-        status, reason = mission_status(legs, len(poses) - 1, timed_out)
-        return MissionResult(status, reason, legs, counters, times,
-                             diagnostics={"k": self.k_for(n)})
+    def _refusal(self, m: Mission) -> str | None:
+        """A leg's roadmap cannot hold its two endpoints."""
+        return REASON_CEILING if self.roadmap_size(m.budget) < 2 else None
+
+    def _start(self, m: Mission) -> _Rebuilds:
+        """Nothing persists: only the roadmap size."""
+        return _Rebuilds(self.roadmap_size(m.budget))
+
+    def _leg(self, m: Mission, state: _Rebuilds, j: int) -> tuple[LegResult, bool]:
+        """Build, query and discard one roadmap for leg j."""
+        counters = m.counters
+        a, b = m.ends(j)
+        rm = self.build(m.grid, unique_poses(m.poses[j:j + 2]), state.n, m.rng, m.times)
+        state.built += rm.n
+        leg = run_leg_query(m.grid, rm, rm.index_of(tuple(a)), rm.index_of(tuple(b)), m.times,
+                            counters)
+        counters.collision_checks += rm.collision_checks
+        counters.nodes_resident_max = max(counters.nodes_resident_max, rm.resident_max)
+        counters.edges = rm.n_edges
+        if j == 0:
+            counters.nodes_initial = rm.n
+        return leg, False
+
+    def _finish(self, m: Mission, state: _Rebuilds, result: MissionResult) -> None:
+        """Nodes added = every roadmap after the first; k of an n-node roadmap."""
+        m.counters.nodes_added = state.built - m.counters.nodes_initial
+        result.diagnostics = {"k": self.k_for(state.n)}

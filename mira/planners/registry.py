@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 from mira.errors import InputError
 from mira.planners.astar import AStarPlanner
@@ -24,19 +25,36 @@ of time, and connects with at least PRM*'s k (see MiraConfig.anytime)."""
 
 @dataclass(frozen=True)
 class PlannerSpec:
-    """A registered algorithm: name, one-line description and its named profiles."""
+    """A registered algorithm: name, one-line description and its named profiles.
+
+    Its capabilities are not repeated here: they are the class attributes its planners
+    declare (`honours_ceiling`, `accepts_updates`), read from the default profile's planner.
+    """
 
     name: str
     description: str
     profiles: dict[str, Callable[[], Planner]]
-    honours_ceiling: bool = False
-    """True for the roadmap planners a resident-node ceiling binds (PRM family, MIRA-PRM);
-    the others are ceiling-exempt and record no ceiling."""
 
     @property
     def profile(self) -> str:
         """The default profile's name (the first one listed)."""
         return next(iter(self.profiles))
+
+    @cached_property
+    def planner_class(self) -> type:
+        """The class of the default profile's planner (where the capabilities are declared)."""
+        return type(self.profiles[self.profile]())
+
+    @property
+    def honours_ceiling(self) -> bool:
+        """True for the roadmap planners a resident-node ceiling binds (PRM family, MIRA-PRM);
+        the others are ceiling-exempt and record no ceiling."""
+        return bool(self.planner_class.honours_ceiling)
+
+    @property
+    def accepts_updates(self) -> bool:
+        """True when the planners take map updates (closures) between legs (MIRA-PRM)."""
+        return bool(self.planner_class.accepts_updates)
 
     def factory(self, profile: str | None = None, overrides: dict | None = None) -> Planner:
         """A fresh planner for `profile` (default: the first), with parameter overrides."""
@@ -53,14 +71,42 @@ class PlannerSpec:
         return planner
 
 
-def _replace_path(obj: object, path: list[str], value: object, where: str) -> object:
-    """dataclasses.replace along a dotted path ("priors.eps"); InputError for unknown names."""
+def _parameter_holder(planner: Planner) -> str | None:
+    """The dataclass attribute holding the planner's parameters (MIRA's `cfg`, a tree/field
+    planner's `params`), or None when they are a dataclass planner's own fields."""
+    for attr in ("cfg", "params"):
+        if hasattr(planner, attr) and dataclasses.is_dataclass(getattr(planner, attr)):
+            return attr
+    return None
+
+
+def parameter_default(planner: Planner, key: str, algorithm: str) -> object:
+    """The current value of parameter `key` on `planner` (the one an override replaces).
+
+    Dotted keys reach nested configs ("priors.eps"); InputError naming the key (and the
+    unknown name in it) when the planner has no such parameter.
+    """
+    where = f"algorithm '{algorithm}' override '{key}'"
+    path = key.split(".")
+    holder = _parameter_holder(planner)
+    if holder is None:
+        if not dataclasses.is_dataclass(planner) or len(path) != 1 or not hasattr(planner, key):
+            raise InputError(f"{where}: unknown parameter '{key}'")
+        return getattr(planner, key)
+    obj = getattr(planner, holder)
+    for name in path:
+        if not dataclasses.is_dataclass(obj) or name not in {f.name for f in
+                                                              dataclasses.fields(obj)}:
+            raise InputError(f"{where}: unknown parameter '{name}'")
+        obj = getattr(obj, name)
+    return obj
+
+
+def _replace_path(obj: object, path: list[str], value: object) -> object:
+    """dataclasses.replace along a dotted path ("priors.eps") that parameter_default resolves."""
     name = path[0]
-    if not dataclasses.is_dataclass(obj) or name not in {f.name for f in
-                                                          dataclasses.fields(obj)}:
-        raise InputError(f"{where}: unknown parameter '{name}'")
     if len(path) > 1:
-        value = _replace_path(getattr(obj, name), path[1:], value, where)
+        value = _replace_path(getattr(obj, name), path[1:], value)
     elif isinstance(getattr(obj, name), tuple) and isinstance(value, list):
         value = tuple(value)
     return dataclasses.replace(obj, **{name: value})
@@ -70,17 +116,13 @@ def apply_overrides(planner: Planner, overrides: dict, algorithm: str) -> None:
     """Set parameters on a fresh planner: MIRA's `cfg`, a tree/field planner's `params`, or a
     dataclass planner's own fields (PRM's `n_nodes`, `k`). Dotted keys reach nested configs."""
     for key, value in sorted(overrides.items()):
-        where = f"algorithm '{algorithm}' override '{key}'"
-        path = key.split(".")
-        for attr in ("cfg", "params"):
-            if hasattr(planner, attr) and dataclasses.is_dataclass(getattr(planner, attr)):
-                setattr(planner, attr, _replace_path(getattr(planner, attr), path, value, where))
-                break
-        else:
-            if not dataclasses.is_dataclass(planner) or len(path) != 1 or not hasattr(planner,
-                                                                                      key):
-                raise InputError(f"{where}: unknown parameter '{key}'")
+        parameter_default(planner, key, algorithm)  # InputError for an unknown parameter
+        holder = _parameter_holder(planner)
+        if holder is None:
             setattr(planner, key, value)
+        else:
+            setattr(planner, holder, _replace_path(getattr(planner, holder), key.split("."),
+                                                   value))
 
 
 def _mira_profiles(name: str, config) -> dict[str, Callable[[], Planner]]:
@@ -98,13 +140,12 @@ _SPECS: list[PlannerSpec] = [
     PlannerSpec("astar", "Grid A*, 8-connected, octile heuristic, no corner cutting (the "
                 "reference).", {DEFAULT_PROFILE: AStarPlanner}),
     PlannerSpec("prm", "PRM: uniform samples, k = 10 nearest, one persistent roadmap per "
-                "mission.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm", k=10)}, True),
+                "mission.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm", k=10)}),
     PlannerSpec("prm-star", "PRM*: uniform samples, k = ceil(e (1 + 1/2) ln n) nearest, "
-                "persistent.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm-star", k=None)},
-                True),
+                "persistent.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm-star", k=None)}),
     PlannerSpec("prm-rebuild", "PRM-Rebuild: a fresh uniform k = 10 PRM for every leg (no "
                 "reuse).", {DEFAULT_PROFILE: lambda: PRMRebuildPlanner(name="prm-rebuild",
-                                                                        k=10)}, True),
+                                                                        k=10)}),
     PlannerSpec("hg-prm", "HG-PRM: per-query heuristic-guided sampling layers, dynamic k and "
                 "dynamic-weight A* (2D adaptation; ceiling-exempt).",
                 {DEFAULT_PROFILE: HGPRMPlanner}),
@@ -122,8 +163,7 @@ _SPECS: list[PlannerSpec] = [
                 "(2D adaptation).", {DEFAULT_PROFILE: MMDRRTPlanner}),
     PlannerSpec("iapf", "IAPF: potential field with tangent-target local-minimum escape and "
                 "adaptive steps (2D adaptation).", {DEFAULT_PROFILE: IAPFPlanner}),
-    *[PlannerSpec(v.name, v.description, _mira_profiles(v.name, v.config), True)
-      for v in VARIANTS],
+    *[PlannerSpec(v.name, v.description, _mira_profiles(v.name, v.config)) for v in VARIANTS],
 ]
 
 REGISTRY: dict[str, PlannerSpec] = {spec.name: spec for spec in _SPECS}
@@ -146,7 +186,7 @@ def get_spec(name: str) -> PlannerSpec:
 
 def supports_updates(name: str) -> bool:
     """True when the algorithm accepts map updates between legs (the MIRA-PRM family)."""
-    return isinstance(get_spec(name).factory(), MiraPRMPlanner)
+    return get_spec(name).accepts_updates
 
 
 def make_planner(name: str, profile: str | None = None,

@@ -21,15 +21,12 @@ from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_DEADLINE,
     REASON_ITERATION_LIMIT,
-    Budget,
     Counters,
     LegResult,
     MissionResult,
     TimeBreakdown,
     failed_leg,
-    mission_status,
     past,
-    run_legs,
 )
 from mira.planners.geometry.collision import polyline_length
 from mira.planners.geometry.shortcut import shortcut_path
@@ -46,6 +43,7 @@ from mira.planners.graph.trees import (
     rrt_star_chunk,
     tree_path,
 )
+from mira.planners.legwise import LegwisePlanner, Mission
 
 CHUNK = 250
 """Iterations per kernel call (the deadline granularity); divides MMD-RRT's growth period."""
@@ -142,11 +140,13 @@ def density_step_map(grid: OccupancyGrid, p: MMDRRTParams) -> np.ndarray:
     return np.ascontiguousarray(p.eta_min + (p.eta_max - p.eta_min) * scale)
 
 
-class _TreePlanner:
+class _TreePlanner(LegwisePlanner):
     """The per-leg loop shared by the tree planners; subclasses grow one leg's tree."""
 
     name = "tree"
     profile = "default"
+    honours_ceiling = False
+    accepts_updates = False
 
     def _prepare(self, grid: OccupancyGrid, times: TimeBreakdown) -> MapContext:
         """Per-mission precomputation from the map (nothing that depends on a tree)."""
@@ -157,20 +157,19 @@ class _TreePlanner:
         """Grow one leg's tree from s towards t."""
         raise NotImplementedError
 
-    def plan_mission(self, grid: OccupancyGrid, poses: np.ndarray, rng: np.random.Generator,
-                     budget: Budget, deadline: float) -> MissionResult:
-        """Grow, extract, shortcut and discard one tree per leg."""
-        poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-        counters, times = Counters(), TimeBreakdown()
-        ctx = self._prepare(grid, times)
-        legs, timed_out = run_legs(
-            len(poses) - 1, deadline,
-            lambda j: self._run_leg(grid, ctx, poses[j], poses[j + 1], rng, deadline, times,
-                                    counters))
-        status, reason = mission_status(legs, len(poses) - 1, timed_out)
-        iterations = sum(int(leg.diagnostics.get("iterations", 0)) for leg in legs)
-        return MissionResult(status, reason, legs, counters, times,
-                             diagnostics={"iterations": iterations})
+    def _start(self, m: Mission) -> MapContext:
+        """The per-mission map context (the budget is ignored: ceiling-exempt)."""
+        return self._prepare(m.grid, m.times)
+
+    def _leg(self, m: Mission, state: MapContext, j: int) -> tuple[LegResult, bool]:
+        """Grow, extract, shortcut and discard one tree for leg j."""
+        s, t = m.ends(j)
+        return self._run_leg(m.grid, state, s, t, m.rng, m.deadline, m.times, m.counters)
+
+    def _finish(self, m: Mission, state: MapContext, result: MissionResult) -> None:
+        """Total iterations over the legs."""
+        iterations = sum(int(leg.diagnostics.get("iterations", 0)) for leg in result.legs)
+        result.diagnostics = {"iterations": iterations}
 
     def _run_leg(self, grid: OccupancyGrid, ctx: MapContext, s: np.ndarray, t: np.ndarray,
                  rng: np.random.Generator, deadline: float, times: TimeBreakdown,
@@ -256,6 +255,8 @@ class RRTPlanner(_ExtendPlanner):
 
     name = "rrt"
     profile = "default"
+    honours_ceiling = False
+    accepts_updates = False
 
     def __init__(self, params: RRTParams | None = None) -> None:
         self.params = params if params is not None else RRTParams()
@@ -287,6 +288,8 @@ class MMDRRTPlanner(_ExtendPlanner):
 
     name = "mmd-rrt"
     profile = "default"
+    honours_ceiling = False
+    accepts_updates = False
 
     def __init__(self, params: MMDRRTParams | None = None) -> None:
         self.params = params if params is not None else MMDRRTParams()
@@ -344,6 +347,8 @@ class RRTStarPlanner(_TreePlanner):
 
     name = "rrt-star"
     profile = "default"
+    honours_ceiling = False
+    accepts_updates = False
 
     def __init__(self, params: RRTStarParams | None = None) -> None:
         self.params = params if params is not None else RRTStarParams()

@@ -19,7 +19,8 @@ from numba import njit
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.geometry.astar_grid import astar, astar_search
 from mira.planners.geometry.collision import dedupe_consecutive, polyline_length
-from mira.planners.mira_prm.fields import edt_sq, leg_cells
+from mira.planners.mira_prm.fields import edt_sq
+from mira.planners.mira_prm.flow import leg_cells
 
 _EMPTY = np.empty((0, 2), dtype=np.int64)
 _EMPTY.setflags(write=False)

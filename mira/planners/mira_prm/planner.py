@@ -11,128 +11,62 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_CEILING,
     REASON_CEILING_EXHAUSTED,
     REASON_DEADLINE,
     REASON_NO_PATH,
     REASON_UNREACHABLE,
-    STATUS_FAILED,
-    Budget,
     Counters,
     LegResult,
     MapUpdate,
     MissionResult,
     TimeBreakdown,
     failed_leg,
-    mission_status,
     past,
 )
-from mira.planners.graph.roadmap import Query, Roadmap, RoadmapView
+from mira.planners.graph.roadmap import Query, RoadmapView
+from mira.planners.legwise import LegwisePlanner, Mission
 from mira.planners.mira_prm.config import MiraConfig
 from mira.planners.mira_prm.diagnose import Diagnosis, diagnose, gains_below
-from mira.planners.mira_prm.fields import edt_sq, mark_near
-from mira.planners.mira_prm.guides import Guide, guide_samples, mission_guides
+from mira.planners.mira_prm.fields import mark_near
 from mira.planners.mira_prm.placement import guide_chain
 from mira.planners.mira_prm.refine import evidence_aligned_refine
-from mira.planners.mira_prm.repair import apply_update
-from mira.planners.mira_prm.sampler import MissionPriors, build_mission_priors
+from mira.planners.mira_prm.repair import REPAIR_MODES, apply_update
+from mira.planners.mira_prm.session import PairState, Session, build_session, pair_key
 from mira.planners.prm import prm_star_k, run_leg_query, unique_poses
 
 
 @dataclass
-class PairState:
-    """Per unordered pose pair: visits, refinement batches so far, cooldown visits left."""
+class _Run:
+    """One mission run: the session (replaced by a full rebuild), pending map updates, the
+    events handled so far and what replaced sessions contributed to the mission counters."""
 
-    visits: int = 0
-    batches: int = 0
-    cool_left: int = 0
-
-
-@dataclass
-class Session:
-    """Everything one mission run keeps between legs."""
-
-    grid: OccupancyGrid
-    poses: np.ndarray
-    cfg: MiraConfig
-    rng: np.random.Generator
-    ceiling: int | None
-    guides: list[Guide]
-    priors: MissionPriors
-    roadmap: Roadmap
-    h: float
-    n0: int
-    b_max: int
-    samples: list[np.ndarray]
-    d2: np.ndarray
-    """Squared clearance of the current grid (fields.edt_sq), shared by guides and snapping."""
-    added: int = 0
-    pairs: dict[tuple, PairState] = field(default_factory=dict)
-    refined: list[int] = field(default_factory=list)
-
-    def remaining_budget(self) -> int:
-        """Feedback nodes still allowed: global budget and, under a ceiling, resident room."""
-        rem = self.b_max - self.added
-        if self.ceiling is not None:
-            rem = min(rem, self.ceiling - self.roadmap.resident)
-        return max(0, rem)
-
-    def k_for(self, cells: np.ndarray) -> np.ndarray:
-        """Adaptive k at each cell (k0 everywhere when adaptive connectivity is off)."""
-        return connection_k(self.cfg, self.priors, cells, self.roadmap.resident + len(cells))
+    ses: Session
+    pending: list[MapUpdate]
+    events: list[dict] = field(default_factory=list)
+    extra_checks: int = 0
+    carried_added: int = 0
 
 
-def connection_k(cfg: MiraConfig, priors: MissionPriors, cells: np.ndarray,
-                 n: int) -> np.ndarray:
-    """k at each cell: the adaptive bands, raised to PRM*'s k(n) when `connect_star` is on."""
-    k = priors.k_for(cells, cfg.k_bands(), cfg.adaptive_k)
-    return np.maximum(k, prm_star_k(n)) if cfg.connect_star else k
-
-
-class MiraPRMPlanner:
+class MiraPRMPlanner(LegwisePlanner):
     """MIRA-PRM and its ablation variants, one class configured by a `MiraConfig`."""
+
+    honours_ceiling = True
+    accepts_updates = True
 
     def __init__(self, name: str = "mira-prm", config: MiraConfig | None = None,
                  profile: str = "default", repair: str = "local") -> None:
         self.name = name
         self.profile = profile
         self.cfg = config or MiraConfig()
-        if repair not in ("local", "rebuild"):
+        if repair not in REPAIR_MODES:
             raise ValueError(f"repair must be 'local' or 'rebuild', not {repair!r}")
         self.repair = repair
-
-    # ----------------------------------------------------------------- build
-    def _build(self, grid: OccupancyGrid, poses: np.ndarray, rng: np.random.Generator,
-               ceiling: int | None, n0: int, b_max: int, times: TimeBreakdown) -> Session:
-        cfg = self.cfg
-        t0 = time.perf_counter()
-        d2 = edt_sq(grid.free)
-        guides = mission_guides(grid, poses, cfg.coarse_factor, d2)
-        priors = build_mission_priors(grid, d2, poses, guides, cfg.priors)
-        t1 = time.perf_counter()
-        reserved = unique_poses(poses)
-        taken = np.zeros(grid.shape, dtype=bool)
-        taken[reserved[:, 0], reserved[:, 1]] = True
-        cells = np.vstack([reserved, priors.draw(n0 - len(reserved), rng, taken)])
-        rm = Roadmap(grid, capacity=max(64, n0 + b_max + cfg.repair_nodes + 8))
-        rm.add_nodes(cells)
-        h = math.sqrt(grid.free_count / max(n0, 1))
-        samples = [guide_samples(g, cfg.guide_spacing * h) for g in guides]
-        t2 = time.perf_counter()
-        rm.connect_all(connection_k(cfg, priors, rm.cells, rm.resident))
-        t3 = time.perf_counter()
-        times.priors += t1 - t0
-        times.sampling += t2 - t1
-        times.connection += t3 - t2
-        return Session(grid, poses, cfg, rng, ceiling, guides, priors, rm, h, n0, b_max,
-                       samples, d2)
 
     # ------------------------------------------------------------------ legs
     def _diagnose(self, ses: Session, leg: int, q: Query) -> Diagnosis:
@@ -265,8 +199,7 @@ class MiraPRMPlanner:
         t_leg = time.perf_counter()
         if s is None or t is None:
             return failed_leg(REASON_NO_PATH, 0.0, endpoint_missing=True), False
-        key = tuple(sorted((tuple(a.tolist()), tuple(b.tolist()))))
-        st = ses.pairs.setdefault(key, PairState())
+        st = ses.pairs.setdefault(pair_key(a, b), PairState())
         st.visits += 1
         cool = st.cool_left > 0
         if cool:
@@ -341,61 +274,57 @@ class MiraPRMPlanner:
         return res, False
 
     # --------------------------------------------------------------- mission
-    def plan_mission(self, grid: OccupancyGrid, poses: np.ndarray, rng: np.random.Generator,
-                     budget: Budget, deadline: float,
-                     updates: Sequence[MapUpdate] = ()) -> MissionResult:
-        """Plan the ordered mission; `updates` close cells between legs (Exp.5)."""
+    # Map updates (`m.updates`, Exp.5) close cells before the legs they name.
+    def _refusal(self, m: Mission) -> str | None:
+        """The ceiling cannot hold the reserved mission poses."""
+        ceiling = m.budget.node_ceiling
+        if ceiling is not None and len(unique_poses(m.poses)) > ceiling:
+            return REASON_CEILING
+        return None
 
-        poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-        counters, times = Counters(), TimeBreakdown()
-        reserved = unique_poses(poses)
-        ceiling = budget.node_ceiling
-        if ceiling is not None and len(reserved) > ceiling:
-            return MissionResult(STATUS_FAILED, REASON_CEILING, [], counters, times)
-        n0, b_max = self.cfg.initial_population(len(reserved), ceiling)
-        ses = self._build(grid, poses, rng, ceiling, n0, b_max, times)
-        counters.nodes_initial = ses.roadmap.n
-        legs: list[LegResult] = []
-        events: list[dict] = []
-        extra_checks = carried_added = 0
-        timed_out = False
-        pending = sorted(updates, key=lambda u: u.before_leg)
-        for j in range(len(poses) - 1):
-            if past(deadline):
-                timed_out = True
-                break
-            event = None
-            while pending and pending[0].before_leg == j:
-                upd = pending.pop(0)
-                t_ev = time.perf_counter()
-                ses, event = apply_update(self, ses, upd, times)
-                extra_checks += event.pop("_old_checks", 0)
-                carried_added += event.pop("_old_added", 0)
-                event.update(t_start=t_ev, checks_after_repair=ses.roadmap.collision_checks)
-            leg, timed_out = self._run_leg(ses, j, deadline, times, counters)
-            legs.append(leg)
-            if event is not None:
-                event["event_time_s"] = time.perf_counter() - event.pop("t_start")
-                event["nodes_added"] = event["repair_nodes"] + leg.nodes_added
-                event["collision_checks"] = (
-                    event["repair_checks"] + ses.roadmap.collision_checks
-                    - event.pop("checks_after_repair") + leg.collision_checks)
-                event["leg"] = j
-                events.append(event)
-            if timed_out:
-                break
+    def _start(self, m: Mission) -> _Run:
+        """Build the mission's session: priors, guides and the initial roadmap."""
+        ceiling = m.budget.node_ceiling
+        n0, b_max = self.cfg.initial_population(len(unique_poses(m.poses)), ceiling)
+        ses = build_session(self.cfg, m.grid, m.poses, m.rng, ceiling, n0, b_max, m.times)
+        m.counters.nodes_initial = ses.roadmap.n
+        return _Run(ses, sorted(m.updates, key=lambda u: u.before_leg))
+
+    def _leg(self, m: Mission, run: _Run, j: int) -> tuple[LegResult, bool]:
+        """Apply the updates due before leg j (one event each), then plan the leg."""
+        event = None
+        while run.pending and run.pending[0].before_leg == j:
+            upd = run.pending.pop(0)
+            t_ev = time.perf_counter()
+            run.ses, event = apply_update(run.ses, upd, m.times, self.repair)
+            run.extra_checks += event.pop("_old_checks", 0)
+            run.carried_added += event.pop("_old_added", 0)
+            event.update(t_start=t_ev, checks_after_repair=run.ses.roadmap.collision_checks)
+        leg, timed_out = self._run_leg(run.ses, j, m.deadline, m.times, m.counters)
+        if event is not None:
+            event["event_time_s"] = time.perf_counter() - event.pop("t_start")
+            event["nodes_added"] = event["repair_nodes"] + leg.nodes_added
+            event["collision_checks"] = (
+                event["repair_checks"] + run.ses.roadmap.collision_checks
+                - event.pop("checks_after_repair") + leg.collision_checks)
+            event["leg"] = j
+            run.events.append(event)
+        return leg, timed_out
+
+    def _finish(self, m: Mission, run: _Run, result: MissionResult) -> None:
+        """Mission counters over every session, diagnostics, events and the final roadmap."""
+        ses, events, counters = run.ses, run.events, m.counters
         rm = ses.roadmap
-        counters.nodes_added = (ses.added + carried_added
+        counters.nodes_added = (ses.added + run.carried_added
                                 + sum(e.get("rebuild_nodes", 0) for e in events))
         counters.nodes_resident_max = max(rm.resident_max,
                                           max((e.get("resident_max_before", 0) for e in events),
                                               default=0))
         counters.edges = rm.n_edges
-        counters.collision_checks += rm.collision_checks + extra_checks
-        status, reason = mission_status(legs, len(poses) - 1, timed_out)
-        diagnostics = {"h": ses.h, "n0": ses.n0, "b_max": ses.b_max,
-                       "budget_exhausted": ses.remaining_budget() == 0 and ses.b_max > 0,
-                       **{f"prior_weight_{k}": v for k, v in ses.priors.active_weights.items()}}
-        return MissionResult(status, reason, legs, counters, times, diagnostics=diagnostics,
-                             events=events,
-                             artifacts=RoadmapView.of(ses.roadmap, ses.refined, ses.priors.dense_p))
+        counters.collision_checks += rm.collision_checks + run.extra_checks
+        result.diagnostics = {
+            "h": ses.h, "n0": ses.n0, "b_max": ses.b_max,
+            "budget_exhausted": ses.remaining_budget() == 0 and ses.b_max > 0,
+            **{f"prior_weight_{k}": v for k, v in ses.priors.active_weights.items()}}
+        result.events = events
+        result.artifacts = RoadmapView.of(rm, ses.refined, ses.priors.dense_p)

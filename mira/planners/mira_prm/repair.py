@@ -25,10 +25,13 @@ from mira.planners.mira_prm.guides import (
     leg_guide,
 )
 from mira.planners.mira_prm.sampler import build_mission_priors
+from mira.planners.mira_prm.session import Session, build_session, pair_key
 
 if TYPE_CHECKING:
     from mira.planners.base import MapUpdate
-    from mira.planners.mira_prm.planner import MiraPRMPlanner, Session
+
+REPAIR_MODES = ("local", "rebuild")
+"""How a closure is handled: MIRA-PRM's local repair, or the full-rebuild control."""
 
 
 def _delta_mask(shape: tuple[int, int], cells: np.ndarray) -> np.ndarray:
@@ -50,20 +53,22 @@ def _guide_touched(guide: Guide, touched: np.ndarray, touched_blocks: np.ndarray
     return bool(touched_blocks[blocks[:, 0], blocks[:, 1]].any())
 
 
-def apply_update(planner: MiraPRMPlanner, ses: Session, upd: MapUpdate,
-                 times: TimeBreakdown) -> tuple[Session, dict]:
-    """Apply a closure with the planner's repair mode; returns the session and event fields."""
-    if planner.repair == "rebuild":
-        return full_rebuild(planner, ses, upd, times)
+def apply_update(ses: Session, upd: MapUpdate, times: TimeBreakdown,
+                 repair: str) -> tuple[Session, dict]:
+    """Apply a closure with the repair mode (`REPAIR_MODES`); returns the session (a new one
+    after a full rebuild) and the event fields."""
+    if repair == "rebuild":
+        return full_rebuild(ses, upd, times)
     return local_repair(ses, upd, times)
 
 
-def full_rebuild(planner: MiraPRMPlanner, ses: Session, upd: MapUpdate,
+def full_rebuild(ses: Session, upd: MapUpdate,
                  times: TimeBreakdown) -> tuple[Session, dict]:
     """The control: priors and roadmap rebuilt from scratch on the new grid, all state reset."""
     t0 = time.perf_counter()
     grid = ses.grid.with_blocked(upd.cells)
-    new = planner._build(grid, ses.poses, ses.rng, ses.ceiling, ses.n0, ses.b_max, times)
+    new = build_session(ses.cfg, grid, ses.poses, ses.rng, ses.ceiling, ses.n0, ses.b_max,
+                        times)
     event = {
         "repair_checks": new.roadmap.collision_checks,
         "name": upd.name, "method": "full-rebuild", "repair_only_time_s":
@@ -160,8 +165,7 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
     ses.refined.extend(range(before, rm.n))
 
     for j in changed:
-        key = tuple(sorted((tuple(ses.poses[j].tolist()), tuple(ses.poses[j + 1].tolist()))))
-        st = ses.pairs.get(key)
+        st = ses.pairs.get(pair_key(ses.poses[j], ses.poses[j + 1]))
         if st is not None:
             st.batches = 0
             st.cool_left = 0

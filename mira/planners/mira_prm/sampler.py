@@ -1,7 +1,7 @@
 """MIRA-PRM's sampling PMF as an exact sampler whose cost follows the samples, not the map.
 
 The mixture p = eps U_F + (1 - eps) sum_k w_k PMF_F(field_k) (spec section 4) is sampled by
-first choosing a component and then drawing from that field's PMF exactly (`fields.draw`), so no
+first choosing a component and then drawing from that field's PMF exactly (`flow.draw`), so no
 field is ever evaluated on the whole grid. Drawing without replacement redraws taken cells,
 which is successive sampling: the distribution of numpy's `choice(replace=False, p=...)`.
 
@@ -20,6 +20,7 @@ import numpy as np
 
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.mira_prm import fields as F
+from mira.planners.mira_prm import flow as FL
 from mira.planners.mira_prm.guides import Guide, stacked_polylines
 from mira.planners.mira_prm.priors import PRIOR_NAMES, PriorConfig, build_priors
 
@@ -91,7 +92,7 @@ class MissionPriors:
         done = 0
         while done < count and budget > 0:
             u = rng.random(max(256, 24 * (count - done)))
-            done, _, props = F.draw(
+            done, _, props = FL.draw(
                 self.grid.free, self.d2, self.comp_cum, self.gp, self.flow_cells,
                 self.flow_cum, self.row_blur, self.wts, self.wcum, self.flow_max,
                 self.cfg.gamma_s, self.insp_cells, self.insp_cum, self.insp_starts,
@@ -141,17 +142,17 @@ def build_mission_priors(grid: OccupancyGrid, d2: np.ndarray, poses: np.ndarray,
     if on["mission_flow"]:
         stacked, starts = stacked_polylines(guides)
         count = np.zeros((h, w), dtype=np.int32)
-        flow_cells = F.leg_cells(stacked, starts, h, w, count)
-        row_blur = F.row_blur(count, flow_cells, wts)
-        flow_max = float(F.flow_max_on(free, row_blur, flow_cells, wts))
-        flow_cum = F.flow_weights(flow_cells, h, w, rad)
+        flow_cells = FL.leg_cells(stacked, starts, h, w, count)
+        row_blur = FL.row_blur(count, flow_cells, wts)
+        flow_max = float(FL.flow_max_on(free, row_blur, flow_cells, wts))
+        flow_cum = FL.flow_weights(flow_cells, h, w, rad)
     else:
         flow_cells, row_blur, flow_max = _EMPTY_CELLS, np.zeros((1, 1)), 0.0
         flow_cum = np.zeros(0)
     if on["inspection"]:
         seen = dict.fromkeys(map(tuple, np.asarray(poses, dtype=np.int64).reshape(-1, 2).tolist()))
         uniq = np.array([q for q in seen if free[q]], dtype=np.int64).reshape(-1, 2)
-        insp_cells, insp_cum, insp_starts = F.pose_windows(free, d2, uniq)
+        insp_cells, insp_cum, insp_starts = FL.pose_windows(free, d2, uniq)
         pose_mass = np.array([insp_cum[insp_starts[i + 1] - 1] if insp_starts[i + 1] >
                               insp_starts[i] else 0.0 for i in range(len(uniq))])
         pose_cum = np.cumsum(pose_mass)

@@ -1,0 +1,147 @@
+"""The algorithms of an experiment definition: entries, parameter overrides and their checks.
+
+An entry is `name` or `{name, profile, overrides}`; a condition's per-algorithm overrides merge
+into the entries it runs. Each distinct configuration is built once while the file loads, so an
+unknown parameter or a value of the wrong kind fails naming its field; the value an override
+replaces comes from the planner registry (`parameter_default`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from mira.campaign.checks import _at, _Ctx, _is_int, _items, _mapping, _show, _unique
+from mira.campaign.spec import canonical_overrides
+from mira.planners.registry import get_spec, make_planner, parameter_default
+
+_ALGORITHM_KEYS = ("name", "profile", "overrides")
+
+
+@dataclass(frozen=True)
+class AlgorithmEntry:
+    """One planner configuration: algorithm name, profile and parameter overrides."""
+
+    name: str
+    profile: str
+    overrides: dict = field(default_factory=dict)
+
+    @property
+    def overrides_json(self) -> str:
+        """The overrides as canonical JSON (what a RunSpec carries)."""
+        return canonical_overrides(self.overrides)
+
+
+def _json_value(ctx: _Ctx, value: Any, where: str) -> Any:
+    """An override value: a number, string, boolean, null or a list of them."""
+    if isinstance(value, list):
+        return [_json_value(ctx, v, _at(where, i)) for i, v in enumerate(value)]
+    if value is None or isinstance(value, bool | str | int):
+        return value
+    if isinstance(value, float) and math.isfinite(value):
+        return value
+    ctx.fail(where, f"must be a number, string, boolean or list, got {_show(value)}")
+
+
+def _overrides(ctx: _Ctx, value: Any, where: str) -> dict:
+    """A mapping parameter -> value (dotted names reach nested configs: `priors.eps`)."""
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        ctx.fail(where, f"must be a mapping of parameter: value, got {_show(value)}")
+    for key in value:
+        if not isinstance(key, str) or not key:
+            ctx.fail(where, f"parameter names must be strings, got {_show(key)}")
+    return {k: _json_value(ctx, v, _at(where, k)) for k, v in value.items()}
+
+
+def _parse_entry(ctx: _Ctx, value: Any, where: str) -> AlgorithmEntry:
+    """`name` or `{name, profile, overrides}`; the name and profile must be registered."""
+    doc = _mapping(ctx, value, where, _ALGORITHM_KEYS, ("name",)) if isinstance(value, dict) \
+        else {"name": value}
+    name_where = _at(where, "name") if isinstance(value, dict) else where
+    if not isinstance(doc["name"], str):
+        ctx.fail(name_where, f"must be an algorithm name, got {_show(doc['name'])}")
+    spec = ctx.wrap(name_where, lambda: get_spec(doc["name"]))
+    profile = doc.get("profile", spec.profile)
+    if profile not in spec.profiles:
+        ctx.fail(_at(where, "profile"), f"unknown profile {_show(profile)} for algorithm "
+                                        f"'{spec.name}' (choose from: {', '.join(spec.profiles)})")
+    return AlgorithmEntry(spec.name, profile, _overrides(ctx, doc.get("overrides"),
+                                                         _at(where, "overrides")))
+
+
+def _parse_entries(ctx: _Ctx, value: Any, where: str) -> tuple[AlgorithmEntry, ...]:
+    """A non-empty list of algorithm entries, no configuration listed twice."""
+    items = _items(ctx, value, where, scalar_ok=False)
+    entries = [_parse_entry(ctx, v, _at(where, i)) for i, v in enumerate(items)]
+    keys = [(e.name, e.profile, e.overrides_json) for e in entries]
+    _unique(ctx, keys, where)
+    return tuple(entries)
+
+
+def _type_error(default: Any, value: Any) -> str | None:
+    """Why `value` cannot replace `default` (bool/int/float/str/tuple kinds), or None."""
+    if default is None:
+        return None
+    if isinstance(default, bool):
+        return None if isinstance(value, bool) else "must be true or false"
+    if isinstance(default, int):
+        return None if _is_int(value) else "must be an integer"
+    if isinstance(default, float):
+        return None if isinstance(value, int | float) and not isinstance(value, bool) \
+            else "must be a number"
+    if isinstance(default, str):
+        return None if isinstance(value, str) else "must be a string"
+    if isinstance(default, tuple):
+        if not isinstance(value, list) or len(value) != len(default):
+            return f"must be a list of {len(default)} values"
+        errs = [_type_error(d, v) for d, v in zip(default, value, strict=True)]
+        return next((f"item {i}: {e}" for i, e in enumerate(errs) if e), None)
+    return None
+
+
+def _check_entry(ctx: _Ctx, entry: AlgorithmEntry, where: str) -> None:
+    """Build the planner once per distinct configuration, so bad overrides fail at load."""
+    key = (entry.name, entry.profile, entry.overrides_json)
+    if key in ctx.checked:
+        return
+    ctx.wrap(where, lambda: make_planner(entry.name, entry.profile, entry.overrides))
+    dkey = (entry.name, entry.profile)
+    if dkey not in ctx.defaults:
+        ctx.defaults[dkey] = make_planner(entry.name, entry.profile)
+    for param, value in entry.overrides.items():
+        problem = _type_error(parameter_default(ctx.defaults[dkey], param, entry.name), value)
+        if problem:
+            ctx.fail(_at(where, param), f"{problem}, got {_show(value)}")
+    ctx.checked.add(key)
+
+
+def _with_overrides(ctx: _Ctx, entries: tuple[AlgorithmEntry, ...], value: Any,
+                    where: str) -> tuple[AlgorithmEntry, ...]:
+    """Merge a condition's per-algorithm overrides (`{alg: {param: value}}`) into entries."""
+    if value is None:
+        return entries
+    if not isinstance(value, dict):
+        ctx.fail(where, f"must be a mapping algorithm: {{parameter: value}}, got {_show(value)}")
+    names = {e.name for e in entries}
+    extra: dict[str, dict] = {}
+    for alg, params in value.items():
+        if alg not in names:
+            ctx.fail(_at(where, str(alg)), f"algorithm is not run in this condition "
+                                          f"(run: {', '.join(sorted(names))})")
+        extra[alg] = _overrides(ctx, params, _at(where, alg))
+    return tuple(dataclasses.replace(e, overrides={**e.overrides, **extra[e.name]})
+                 if e.name in extra else e for e in entries)
+
+
+def _check_entries(ctx: _Ctx, entries: tuple[AlgorithmEntry, ...], where: str,
+                   cond_overrides: Any = None, cond_where: str = "") -> None:
+    """Check each entry; errors point at the condition's overrides or the entry itself."""
+    for i, entry in enumerate(entries):
+        if isinstance(cond_overrides, dict) and entry.name in cond_overrides:
+            _check_entry(ctx, entry, _at(cond_where, entry.name))
+        else:
+            _check_entry(ctx, entry, _at(_at(where, i), "overrides"))

@@ -1,0 +1,171 @@
+"""Field checks and YAML reading for experiment definitions (`mira.campaign.definition`).
+
+Every check takes the file's error context `_Ctx`, so a failure is an `InputError` naming the
+file and the field path (`experiments/exp3.yaml: conditions[2].node_ceiling: ...`). The YAML
+reader rejects duplicate keys and reports the line and column of a malformed document.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from numbers import Integral, Real
+from pathlib import Path
+from typing import Any, NoReturn
+
+import yaml
+
+from mira.errors import InputError
+
+# ---------------------------------------------------------------------------- field checks
+
+
+class _Ctx:
+    """Error context of one file: every failure names the file and the field path."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.file = str(path)
+        self.checked: set[tuple[str, str, str]] = set()
+        self.defaults: dict[tuple[str, str], Any] = {}
+
+    def fail(self, where: str, msg: str) -> NoReturn:
+        """Raise the InputError for field `where`."""
+        prefix = f"{self.file}: {where}: " if where else f"{self.file}: "
+        raise InputError(prefix + msg)
+
+    def wrap(self, where: str, fn: Callable[[], Any]) -> Any:
+        """Call fn, re-raising its InputError (or ValueError/TypeError) under this field."""
+        try:
+            return fn()
+        except (InputError, ValueError, TypeError) as exc:
+            self.fail(where, str(exc))
+
+
+def _at(where: str, key: str | int) -> str:
+    """Field path of a child: `a.b` for keys, `a[2]` for list items."""
+    if isinstance(key, int):
+        return f"{where}[{key}]"
+    return f"{where}.{key}" if where else key
+
+
+def _mapping(ctx: _Ctx, value: Any, where: str, allowed: Iterable[str],
+             required: Iterable[str] = ()) -> dict:
+    """A mapping with only `allowed` keys and every `required` one."""
+    allowed = tuple(allowed)
+    if not isinstance(value, dict):
+        ctx.fail(where, f"must be a mapping with keys {', '.join(allowed)}, got {_show(value)}")
+    for key in value:
+        if key not in allowed:
+            ctx.fail(_at(where, str(key)), f"unknown key (allowed: {', '.join(allowed)})")
+    for key in required:
+        if key not in value:
+            ctx.fail(_at(where, key), "required key is missing")
+    return value
+
+
+def _show(value: Any) -> str:
+    """A short rendering of a bad value for messages."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, Integral) and not isinstance(value, bool)
+
+
+def _int(ctx: _Ctx, value: Any, where: str, minimum: int = 1) -> int:
+    """An integer >= minimum (booleans are not integers)."""
+    if not _is_int(value) or value < minimum:
+        kind = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        ctx.fail(where, f"must be {kind}, got {_show(value)}")
+    return int(value)
+
+
+def _number(ctx: _Ctx, value: Any, where: str, minimum: float | None = None,
+            positive: bool = False) -> float:
+    """A finite number (optionally > 0 or >= minimum)."""
+    ok = isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)
+    if ok and positive:
+        ok = value > 0
+    if ok and minimum is not None:
+        ok = value >= minimum
+    if not ok:
+        kind = ("a positive number" if positive else
+                f"a number >= {minimum}" if minimum is not None else "a finite number")
+        ctx.fail(where, f"must be {kind}, got {_show(value)}")
+    return float(value)
+
+
+def _text(ctx: _Ctx, value: Any, where: str) -> str:
+    """A non-empty string."""
+    if not isinstance(value, str) or not value.strip():
+        ctx.fail(where, f"must be a non-empty string, got {_show(value)}")
+    return value.strip()
+
+
+def _items(ctx: _Ctx, value: Any, where: str, scalar_ok: bool = True) -> list:
+    """A non-empty list (a single scalar counts as a one-item list when scalar_ok)."""
+    if scalar_ok and not isinstance(value, list | dict):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        ctx.fail(where, f"must be a non-empty list, got {_show(value)}")
+    return value
+
+
+def _unique(ctx: _Ctx, values: list, where: str) -> tuple:
+    """The values as a tuple; InputError naming the first repeated one."""
+    seen: set = set()
+    for i, v in enumerate(values):
+        if v in seen:
+            ctx.fail(_at(where, i), f"{_show(v)} is listed twice")
+        seen.add(v)
+    return tuple(values)
+
+
+def _seeds(ctx: _Ctx, value: Any, where: str) -> tuple[int, ...]:
+    """Planner seeds: a count n (seeds 0..n-1) or an explicit list of non-negative integers."""
+    if _is_int(value):
+        return tuple(range(_int(ctx, value, where)))
+    items = _items(ctx, value, where, scalar_ok=False)
+    return _unique(ctx, [_int(ctx, s, _at(where, i), 0) for i, s in enumerate(items)], where)
+
+
+# ------------------------------------------------------------------------------ YAML reading
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that rejects duplicate keys in a mapping (PyYAML keeps the last silently)."""
+
+
+def _construct_mapping(loader: _Loader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    """Build a mapping, raising a marked error at the second occurrence of a key."""
+    loader.flatten_mapping(node)
+    seen: list = []
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark)
+        seen.append(key)
+    return loader.construct_mapping(node, deep)
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _read_yaml(path: Path) -> Any:
+    """The YAML document of `path`; InputError naming the file (and line when malformed)."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read experiment file: {exc}") from exc
+    try:
+        return yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        problem = exc.problem or exc.context or "cannot parse"
+        raise InputError(f"{path}: {where}malformed YAML: {problem}") from None
+    except yaml.YAMLError as exc:
+        raise InputError(f"{path}: malformed YAML: {exc}") from None

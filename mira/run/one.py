@@ -1,0 +1,158 @@
+"""One run key: its inputs from the manifest, `run_one` (the timed evaluation and its record),
+and the separate, untimed memory pass.
+
+Timing: each process runs one key at a time (a process-wide lock, so dask worker threads
+cannot overlap), after `warm_up()`. Peak memory comes from a second, untimed planning pass of
+the same key under `tracemalloc` (planners are deterministic given the key's RNG), so tracing
+never slows the timed pass. Both passes plan through `mira.evaluate.mission.planning_call`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+import tracemalloc
+from collections.abc import Iterator, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from mira.campaign.spec import SEQUENCE_MISSION, SEQUENCE_PATROL, Protocol, RunSpec
+from mira.errors import InputError
+from mira.evaluate.mission import evaluate_mission, planning_call
+from mira.grid.occupancy import OccupancyGrid
+from mira.planners.base import MapUpdate
+from mira.planners.registry import REGISTRY
+from mira.records.build import error_record, record_from_evaluation, utc_now
+from mira.records.schema import RunInfo
+from mira.util.provenance import provenance
+from mira.warmup import warm_up
+
+if TYPE_CHECKING:
+    from mira.campaign.manifest import Manifest
+
+_RUN_LOCK = threading.Lock()
+
+
+def patrol_poses(poses: np.ndarray, epochs: int) -> np.ndarray:
+    """The closed patrol over `poses`, `epochs` times: epochs x len(poses) legs (Exp.2)."""
+    poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
+    return np.vstack([np.tile(poses, (int(epochs), 1)), poses[:1]])
+
+
+def run_poses(mission_poses: np.ndarray, run: RunSpec) -> np.ndarray:
+    """The pose sequence a run plans: the mission's legs once, or its closed patrol."""
+    if run.sequence == SEQUENCE_MISSION:
+        return np.asarray(mission_poses, dtype=np.int64).reshape(-1, 2)
+    if run.sequence == SEQUENCE_PATROL:
+        return patrol_poses(mission_poses, run.epochs)
+    raise InputError(f"run {run.run_key}: unknown sequence '{run.sequence}' "
+                     f"(choose from: {SEQUENCE_MISSION}, {SEQUENCE_PATROL})")
+
+
+def run_updates(frozen_map: Any, run: RunSpec) -> list[MapUpdate]:
+    """The run's closure event as a MapUpdate list (empty without a closure)."""
+    if not run.closure:
+        return []
+    if run.closure not in frozen_map.closures:
+        raise InputError(f"run {run.run_key}: closure '{run.closure}' is not defined on map "
+                         f"'{run.map_id}' (has: {', '.join(sorted(frozen_map.closures))})")
+    if run.closure_before_leg is None:
+        raise InputError(f"run {run.run_key}: closure '{run.closure}' has no "
+                         "closure_before_leg")
+    cells = frozen_map.closures[run.closure]
+    return [MapUpdate(int(run.closure_before_leg), cells, run.closure)]
+
+
+def run_inputs(manifest: Any, run: RunSpec) -> tuple[Any, np.ndarray, list[MapUpdate]]:
+    """(frozen map, poses, updates) of a run; InputError naming a missing map or mission."""
+    if run.map_id not in manifest.maps:
+        raise InputError(f"run {run.run_key}: map id '{run.map_id}' is not in the manifest")
+    if run.mission_id not in manifest.missions:
+        raise InputError(f"run {run.run_key}: mission id '{run.mission_id}' is not in the "
+                         "manifest")
+    fmap = manifest.maps[run.map_id]
+    return fmap, run_poses(manifest.missions[run.mission_id].poses, run), run_updates(fmap, run)
+
+
+def run_info(manifest: Any, run: RunSpec) -> RunInfo:
+    """Manifest facts a record carries (whatever is available when the run is broken)."""
+    fmap, mission = manifest.maps.get(run.map_id), manifest.missions.get(run.mission_id)
+    n_legs = None
+    if mission is not None:
+        with contextlib.suppress(InputError, ValueError):
+            n_legs = len(run_poses(mission.poses, run)) - 1
+    return RunInfo(
+        family=getattr(fmap, "family", None),
+        pattern=getattr(mission, "pattern", None),
+        n_targets=None if mission is None else int(mission.n_targets),
+        n_legs=n_legs,
+    )
+
+
+def recorded_ceiling(run: RunSpec) -> int | None:
+    """The ceiling a record carries: None for ceiling-exempt planners (as evaluate does)."""
+    spec = REGISTRY.get(run.algorithm)
+    return None if spec is not None and not spec.honours_ceiling else run.node_ceiling
+
+
+@contextlib.contextmanager
+def traced_peak() -> Iterator[list[int]]:
+    """Trace allocations in the block; the yielded list holds its peak bytes afterwards."""
+    was_tracing = tracemalloc.is_tracing()
+    if not was_tracing:
+        tracemalloc.start()
+    base = tracemalloc.get_traced_memory()[0]
+    tracemalloc.reset_peak()
+    out = [0]
+    try:
+        yield out
+    finally:
+        out[0] = max(0, tracemalloc.get_traced_memory()[1] - base)
+        if not was_tracing:
+            tracemalloc.stop()
+
+
+def peak_planning_mb(grid: OccupancyGrid, poses: np.ndarray, run: RunSpec, deadline_s: float,
+                     updates: Sequence[MapUpdate]) -> float:
+    """Peak Python/NumPy memory (MiB) of planning the run once more, untimed, under tracing."""
+    call = planning_call(grid, run.algorithm, profile=run.profile,
+                         overrides=run.overrides_dict(), node_ceiling=run.node_ceiling,
+                         updates=updates)
+    rng = run.rng()
+    with traced_peak() as peak:
+        call(poses, rng, time.perf_counter() + deadline_s)
+    return peak[0] / 2**20
+
+
+def _message(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def run_one(manifest: Manifest, run: RunSpec, measure_memory: bool = False) -> dict:
+    """Evaluate one run key and return its record; an exception becomes an `error` record."""
+    with _RUN_LOCK:
+        warm_up()
+        prov = provenance()
+        prov["started_at"] = utc_now()
+        proto: Protocol = manifest.protocol
+        info = run_info(manifest, run)
+        try:
+            fmap, poses, updates = run_inputs(manifest, run)
+            evaluation = evaluate_mission(
+                fmap.grid, poses, run.algorithm, run.rng(), seed=run.seed,
+                node_ceiling=run.node_ceiling, deadline_s=proto.deadline_s,
+                par_factor=proto.par_factor, profile=run.profile,
+                overrides=run.overrides_dict(), updates=updates)
+        except Exception as exc:  # noqa: BLE001 - a broken run must not end the campaign
+            return error_record(run, info, _message(exc), node_ceiling=recorded_ceiling(run),
+                                deadline_s=proto.deadline_s, par_factor=proto.par_factor,
+                                provenance=prov)
+        peak = None
+        if measure_memory:
+            with contextlib.suppress(Exception):
+                peak = peak_planning_mb(fmap.grid, poses, run, proto.deadline_s, updates)
+        return record_from_evaluation(run, info, evaluation, par_factor=proto.par_factor,
+                                      peak_mem_mb=peak, provenance=prov)
