@@ -376,7 +376,9 @@ def test_failed_freeze_leaves_no_manifest(tmp_path: Path, source: Path) -> None:
 
 def test_failed_write_removes_old_manifest(frozen: Path, source: Path,
                                            monkeypatch: pytest.MonkeyPatch) -> None:
-    real = mf.write_atomic
+    from mira.campaign.manifest import freezing
+
+    real = freezing.write_atomic
 
     def failing(target, writer):
         """write_atomic that fails on the runs table."""
@@ -384,7 +386,7 @@ def test_failed_write_removes_old_manifest(frozen: Path, source: Path,
             raise OSError("disk full")
         real(target, writer)
 
-    monkeypatch.setattr(mf, "write_atomic", failing)
+    monkeypatch.setattr(freezing, "write_atomic", failing)
     with pytest.raises(OSError):
         mf.freeze(_design(), frozen, source)
     assert not (frozen / mf.MANIFEST_FILE).exists()

@@ -46,8 +46,8 @@ def _condition_runs(defn: Definition, cond: Condition,
     """The runs of one condition (maps, missions, algorithm entries, seeds) and their records."""
     runs: list[RunSpec] = []
     records = 0
-    configs = [(e, cond.node_ceiling if get_spec(e.name).honours_ceiling else None,
-                e.overrides_json) for e in cond.algorithms]
+    configs = [(e, get_spec(e.name).bound_ceiling(cond.node_ceiling), e.overrides_json)
+               for e in cond.algorithms]
     for mis in missions:
         if (cond.n_targets is not None and mis.n_targets != cond.n_targets) or \
                 (cond.pattern is not None and mis.pattern != cond.pattern):

@@ -14,6 +14,7 @@ from typing import Annotated
 
 import typer
 
+from mira.campaign.spec import DEADLINE_S
 from mira.errors import InputError
 
 app = typer.Typer(
@@ -346,7 +347,7 @@ def plan(
     seed: Annotated[int, typer.Option(help="Planner seed.")] = 0,
     ceiling: Annotated[int | None, typer.Option(
         help="Resident-node ceiling (graph planners).")] = None,
-    deadline: Annotated[float, typer.Option(help="Deadline per mission, seconds.")] = 60.0,
+    deadline: Annotated[float, typer.Option(help="Deadline per mission, seconds.")] = DEADLINE_S,
     as_json: JsonOpt = False,
     out: Annotated[Path | None, typer.Option(
         "--out", "-o", help="Write the paths file (accepted by `mira verify`).")] = None,

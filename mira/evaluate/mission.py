@@ -150,10 +150,8 @@ class PlanningCall:
     def __call__(self, poses: np.ndarray, rng: np.random.Generator,
                  deadline: float) -> MissionResult:
         """Plan the mission `poses` until the absolute `deadline` (time.perf_counter)."""
-        if self.updates:
-            return self.planner.plan_mission(self.grid, poses, rng, self.budget, deadline,
-                                             updates=self.updates)
-        return self.planner.plan_mission(self.grid, poses, rng, self.budget, deadline)
+        return self.planner.plan_mission(self.grid, poses, rng, self.budget, deadline,
+                                         updates=self.updates)
 
 
 def planning_call(grid: OccupancyGrid, algorithm: str, *, profile: str | None = None,
@@ -163,8 +161,7 @@ def planning_call(grid: OccupancyGrid, algorithm: str, *, profile: str | None = 
     copy of `grid`; the ceiling is dropped for ceiling-exempt planners."""
     spec = get_spec(algorithm)
     planner = spec.factory(profile, overrides)
-    if not spec.honours_ceiling:
-        node_ceiling = None  # ceiling-exempt planners record no ceiling
+    node_ceiling = spec.bound_ceiling(node_ceiling)
     return PlanningCall(planner, fresh_grid(grid), Budget(node_ceiling=node_ceiling),
                         node_ceiling, updates)
 

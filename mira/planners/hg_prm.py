@@ -21,13 +21,11 @@ from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_DEADLINE,
     REASON_NO_PATH,
-    Budget,
     Counters,
     LegResult,
     MissionResult,
     TimeBreakdown,
     failed_leg,
-    mission_status,
     past,
 )
 from mira.planners.geometry.collision import polyline_length
@@ -199,10 +197,6 @@ def plan_leg(grid: OccupancyGrid, s: tuple[int, int], t: tuple[int, int],
 
 
 # ------------------------------------------------------------------ the mission loop
-LegFn = Callable[[OccupancyGrid, tuple[int, int], tuple[int, int], np.random.Generator, float,
-                  TimeBreakdown], LegOutcome]
-
-
 def _tally(counters: Counters, out: LegOutcome, first: bool) -> None:
     """Fold one leg into the mission counters (per-query: nothing carries over)."""
     if first:
@@ -218,35 +212,6 @@ def _tally(counters: Counters, out: LegOutcome, first: bool) -> None:
     counters.collision_checks += out.leg.collision_checks
     counters.search_expansions += out.leg.search_expansions
     counters.refine_rounds += out.retries
-
-
-def run_per_query_mission(grid: OccupancyGrid, poses: np.ndarray, rng: np.random.Generator,
-                          budget: Budget, deadline: float, leg_fn: LegFn) -> MissionResult:
-    """Plan every leg on its own fresh graph; the node ceiling is ignored (ceiling-exempt)."""
-    poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-    counters, times = Counters(), TimeBreakdown()
-    legs: list[LegResult] = []
-    timed_out = False
-    view = None
-    for j in range(len(poses) - 1):
-        if past(deadline):
-            timed_out = True
-            break
-        s, t = tuple(int(v) for v in poses[j]), tuple(int(v) for v in poses[j + 1])
-        out = leg_fn(grid, s, t, rng, deadline, times)
-        _tally(counters, out, first=(j == 0))
-        legs.append(out.leg)
-        view = out.view or view
-        if out.timed_out:
-            timed_out = True
-            break
-    status, reason = mission_status(legs, len(poses) - 1, timed_out)
-    diagnostics = {"ceiling_exempt": True, "per_query_peak_nodes": counters.nodes_resident_max,
-                   "retries": counters.refine_rounds,
-                   "ignored_node_ceiling": -1 if budget.node_ceiling is None
-                   else int(budget.node_ceiling)}
-    return MissionResult(status, reason, legs, counters, times, diagnostics=diagnostics,
-                         artifacts=view)
 
 
 @dataclass

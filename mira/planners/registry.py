@@ -51,6 +51,11 @@ class PlannerSpec:
         the others are ceiling-exempt and record no ceiling."""
         return bool(self.planner_class.honours_ceiling)
 
+    def bound_ceiling(self, ceiling: int | None) -> int | None:
+        """The ceiling that binds these planners and that their records carry: `ceiling`, or
+        None for a ceiling-exempt planner (the one home of the exemption)."""
+        return ceiling if self.honours_ceiling else None
+
     @property
     def accepts_updates(self) -> bool:
         """True when the planners take map updates (closures) between legs (MIRA-PRM)."""
@@ -90,7 +95,9 @@ def parameter_default(planner: Planner, key: str, algorithm: str) -> object:
     path = key.split(".")
     holder = _parameter_holder(planner)
     if holder is None:
-        if not dataclasses.is_dataclass(planner) or len(path) != 1 or not hasattr(planner, key):
+        fields = {f.name for f in dataclasses.fields(planner)} if dataclasses.is_dataclass(
+            planner) else set()
+        if len(path) != 1 or key not in fields:  # declared capabilities are not parameters
             raise InputError(f"{where}: unknown parameter '{key}'")
         return getattr(planner, key)
     obj = getattr(planner, holder)
@@ -182,6 +189,13 @@ def get_spec(name: str) -> PlannerSpec:
         raise InputError(
             f"unknown algorithm '{name}' (choose from: {', '.join(algorithm_names())})"
         ) from None
+
+
+def bound_ceiling(name: str, ceiling: int | None) -> int | None:
+    """`PlannerSpec.bound_ceiling` by name; an unknown name keeps the ceiling (so a record of
+    an algorithm no longer registered still says what it was run with)."""
+    spec = REGISTRY.get(name)
+    return ceiling if spec is None else spec.bound_ceiling(ceiling)
 
 
 def supports_updates(name: str) -> bool:

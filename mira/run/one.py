@@ -23,7 +23,7 @@ from mira.errors import InputError
 from mira.evaluate.mission import evaluate_mission, planning_call
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import MapUpdate
-from mira.planners.registry import REGISTRY
+from mira.planners.registry import bound_ceiling
 from mira.records.build import error_record, record_from_evaluation, utc_now
 from mira.records.schema import RunInfo
 from mira.util.provenance import provenance
@@ -92,9 +92,8 @@ def run_info(manifest: Any, run: RunSpec) -> RunInfo:
 
 
 def recorded_ceiling(run: RunSpec) -> int | None:
-    """The ceiling a record carries: None for ceiling-exempt planners (as evaluate does)."""
-    spec = REGISTRY.get(run.algorithm)
-    return None if spec is not None and not spec.honours_ceiling else run.node_ceiling
+    """The ceiling a record carries: None for ceiling-exempt planners (registry.bound_ceiling)."""
+    return bound_ceiling(run.algorithm, run.node_ceiling)
 
 
 @contextlib.contextmanager

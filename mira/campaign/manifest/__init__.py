@@ -26,7 +26,7 @@ Imports `mira.grid`, `mira.util`, `mira.errors` and `mira.campaign.spec` only.
 """
 
 from mira.campaign.manifest.export import export_maps
-from mira.campaign.manifest.freeze import freeze
+from mira.campaign.manifest.freezing import freeze
 from mira.campaign.manifest.load import check_manifest, load_manifest
 from mira.campaign.manifest.schema import (
     COMPRESSION,
@@ -71,7 +71,6 @@ from mira.campaign.manifest.schema import (
     Manifest,
     Problem,
 )
-from mira.util.atomic import write_atomic
 
 __all__ = [
     "COMPRESSION", "COMPRESSION_LEVEL", "COUNT", "DESIGN", "DUPLICATE", "ERROR", "FORMAT_VERSION",
@@ -81,5 +80,5 @@ __all__ = [
     "POSE_OBSTACLE", "POSE_UNREACHABLE", "RUN_FIELDS", "RUN_KEY", "RUNS_FILE", "RUNS_SCHEMA",
     "SCHEMA", "SCHEMAS", "SEEDS", "SELF_HASH_KEY", "TABLE_FILES", "UNIT_FIELDS", "UNKNOWN_REF",
     "WARNING", "FrozenMap", "FrozenMission", "Manifest", "Problem", "check_manifest",
-    "export_maps", "freeze", "load_manifest", "write_atomic",
+    "export_maps", "freeze", "load_manifest",
 ]

@@ -35,7 +35,7 @@ from mira.grid.families import closure_keep_out, generate_map
 from mira.grid.io import load_closures, load_grid
 from mira.grid.missions import generate_mission
 from mira.grid.occupancy import OccupancyGrid
-from mira.util.atomic import write_text_atomic
+from mira.util.atomic import write_atomic, write_text_atomic
 
 
 def freeze(design: Design, out_dir: Path, source_dir: Path | None = None) -> Path:
@@ -134,9 +134,8 @@ def _draw_mission(spec: MissionSpec, built: tuple[OccupancyGrid, dict, np.ndarra
 
 def _write(out_dir: Path, blobs: dict[str, bytes], text: str) -> None:
     """Write the tables atomically, then manifest.yaml; drop an old manifest.yaml first."""
-    from mira.campaign import manifest  # write_atomic via the package, where tests patch it
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / MANIFEST_FILE).unlink(missing_ok=True)
     for name, blob in blobs.items():
-        manifest.write_atomic(out_dir / name, lambda tmp, b=blob: tmp.write_bytes(b))
+        write_atomic(out_dir / name, lambda tmp, b=blob: tmp.write_bytes(b))
     write_text_atomic(out_dir / MANIFEST_FILE, text)
