@@ -16,7 +16,7 @@ import pytest
 from _cli import run
 
 from mira.analysis.analyze import analyze, method_labels
-from mira.campaign.spec import Protocol, RunSpec
+from mira.campaign.spec import Protocol, RunSpec, par2
 
 REPO = Path(__file__).resolve().parents[1]
 FAMILIES = ("maze", "room")
@@ -56,6 +56,7 @@ def records() -> tuple[pd.DataFrame, list[RunSpec]]:
                                 "mission_id": spec.mission_id, "algorithm": alg,
                                 "profile": profile, "seed": s, "node_ceiling": bound,
                                 "validated": ok, "wall_time_s": t if ok else 60.0,
+                                "par2_s": par2(t if ok else 60.0, ok),
                                 "path_length": 10.0, "status": "ok" if ok else "failed"})
                             specs.append(spec)
     return pd.DataFrame(rows), specs

@@ -31,8 +31,9 @@ from mira.analysis import stats as S
 from mira.analysis.exp9 import Settings, check_columns, ordered
 from mira.analysis.tables import Coverage, Table
 from mira.errors import InputError
+from mira.records import schema as R
 
-BASE_REQUIRED = ("condition", "map_id", "mission_id", "algorithm", "seed", "validated")
+BASE_REQUIRED = R.columns("condition", "map_id", "mission_id", "algorithm", "seed", "validated")
 """Record columns every development analysis needs."""
 
 

@@ -18,9 +18,10 @@ from mira.analysis import figures, paper
 from mira.analysis import stats as S
 from mira.analysis.exp9 import Settings, check_columns, ordered
 from mira.analysis.tables import Coverage, Table
+from mira.records import schema as R
 
-REQUIRED = ("family", "map_id", "mission_id", "algorithm", "seed", "validated", "wall_time_s",
-            "ref_ratio")
+REQUIRED = R.columns("family", "map_id", "mission_id", "algorithm", "seed", "validated",
+                     "wall_time_s", "ref_ratio")
 
 FAMILIES = ("regular", "cross-zone", "bottleneck")
 """Exp.7 map families, in the paper's order."""

@@ -26,18 +26,19 @@ from mira.analysis import stats as S
 from mira.analysis.tables import Coverage, RecordCounter, Table
 from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 from mira.errors import InputError
+from mira.records import schema as R
 
 CORE = "core"
 """The condition of the 576 core runs."""
 
-PAR2 = "par2"
-"""The PAR-2 column this module adds (from wall time and validation, protocol constants)."""
+PAR2 = "par2_s"
+"""The PAR-2 column: the record's stored score (campaign.spec.par2 with the protocol's factor)."""
 
 PP, RATIO = "pp", "ratio"
 """Effect kinds: a difference of proportions (pp) or a relative effect (ratio of means, %)."""
 
-REQUIRED = ("condition", "family", "map_id", "mission_id", "algorithm", "seed", "validated",
-            "wall_time_s", "path_length")
+REQUIRED = R.columns("condition", "family", "map_id", "mission_id", "algorithm", "seed",
+                     "validated", "wall_time_s", "par2_s", "path_length")
 
 
 @dataclass(frozen=True)
@@ -84,20 +85,13 @@ def select_ceiling(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def core_records(records: pd.DataFrame, settings: Settings) -> pd.DataFrame:
-    """The core records with a PAR-2 column; InputError if there are none."""
+    """The core records; InputError if there are none."""
     core = select_core(records)
     if core.empty:
         raise InputError(f"no records of condition '{CORE}' to analyse")
     if S.MIRA not in set(core["algorithm"]):
         raise InputError(f"no {S.MIRA} records in condition '{CORE}'")
-    return with_par2(core, settings)
-
-
-def with_par2(frame: pd.DataFrame, settings: Settings) -> pd.DataFrame:
-    """The frame with the PAR-2 score of every run (``par2`` column)."""
-    score = S.par2(frame["wall_time_s"].astype(float).fillna(np.inf), frame["validated"],
-                   settings.deadline_s, settings.par_factor)
-    return frame.assign(**{PAR2: score})
+    return core
 
 
 def ordered(names: Iterable[str], first: Iterable[str]) -> list[str]:

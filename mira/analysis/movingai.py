@@ -21,8 +21,9 @@ from mira.analysis import paper_dev
 from mira.analysis import stats as S
 from mira.analysis.tables import Table
 from mira.errors import InputError
+from mira.records import schema as R
 
-REQUIRED = (*E.REQUIRED, "node_ceiling")
+REQUIRED = (*E.REQUIRED, *R.columns("node_ceiling"))
 BASELINES = ("prm", "prm-star", "le-hg-prm")
 """The roadmap baselines each MIRA-PRM profile is contrasted with."""
 
@@ -74,9 +75,7 @@ def effects(records: pd.DataFrame, conds: dict[str, int | None],
         bases = [b for b in BASELINES if b in set(sub[S.METHOD])]
         for mira in mira_methods(sub):
             frame = sub[sub[S.METHOD].isin([mira, *bases])]
-            frame = E.with_par2(frame.assign(**{S.METHOD: frame[S.METHOD].replace(mira,
-                                                                                  S.MIRA)}),
-                                settings)
+            frame = frame.assign(**{S.METHOD: frame[S.METHOD].replace(mira, S.MIRA)})
             if not bases:
                 continue
             robust = S.robust_success(frame, protocol_k=settings.protocol_k)

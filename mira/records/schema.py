@@ -90,6 +90,15 @@ class RunInfo:
     n_legs: int | None = None
 
 
+def columns(*names: str) -> tuple[str, ...]:
+    """`names`, checked to be record columns: an analysis that names a column the schema does
+    not have (a typo, a renamed field) fails when it is imported."""
+    unknown = [n for n in names if n not in FIELDS]
+    if unknown:
+        raise KeyError(f"not record columns: {', '.join(unknown)}")
+    return names
+
+
 def finite_or_none(x: object) -> float | None:
     """A finite float, or None for None/NaN/inf (how every float field is stored)."""
     if x is None:
