@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -89,9 +89,6 @@ class LEHGPRMPlanner(HGPRMPlanner):
     adaptation) does the rest. Structure is extracted per query; ceiling-exempt. The mission
     loop is HG-PRM's (a fresh graph per leg); only the leg's seeds differ.
     """
-
-    honours_ceiling: ClassVar[bool] = False
-    accepts_updates: ClassVar[bool] = False
 
     params: LEHGPRMParams = field(default_factory=LEHGPRMParams)
     profile: str = "default"
