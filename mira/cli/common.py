@@ -1,0 +1,85 @@
+"""What every command module shares: the typer apps, argument types and output helpers."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mira.errors import InputError
+
+app = typer.Typer(
+    help="MIRA: ordered inspection-route planning and benchmarking on occupancy grids.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+maps_app = typer.Typer(help="Generate, inspect and draw occupancy-grid maps.",
+                       no_args_is_help=True)
+missions_app = typer.Typer(help="Draw ordered inspection missions on a map.",
+                           no_args_is_help=True)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import version
+
+        typer.echo(f"mira {version('mira')}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+) -> None:
+    """MIRA: ordered inspection-route planning and benchmarking on occupancy grids."""
+
+
+app.add_typer(maps_app, name="maps")
+app.add_typer(missions_app, name="missions")
+
+MapArg = Annotated[
+    Path,
+    typer.Argument(help="Map file: .npy, Moving AI .map, ROS .yaml (+ image), .png or .pgm.",
+                   show_default=False),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of text.")]
+
+
+def require_suffix(path: Path | None, suffixes: tuple[str, ...], option: str) -> None:
+    if path is not None and path.suffix.lower() not in suffixes:
+        raise InputError(f"{option} {path}: expected a file ending in {' or '.join(suffixes)}")
+
+
+_PAIR = re.compile(r"\[\s*(-?\d+),\s*(-?\d+)\s*\]")
+
+
+def print_json(doc: object) -> None:
+    """Indented JSON with [row, col] pairs kept on one line."""
+    text = json.dumps(doc, indent=2, allow_nan=False)
+    typer.echo(_PAIR.sub(r"[\1, \2]", text))
+
+
+def parse_params(items: list[str]) -> dict[str, str]:
+    params: dict[str, str] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise InputError(f"--param '{item}': expected KEY=VALUE")
+        params[key.strip()] = value.strip()
+    return params
+
+
+ExpArg = Annotated[str, typer.Argument(
+    help="Experiment name (exp1 ... exp9, smoke, ...) or a path to its YAML.",
+    show_default=False)]
+ExperimentsDirOpt = Annotated[Path, typer.Option(
+    "--experiments-dir", help="Folder of experiment definitions.")]
+ManifestsDirOpt = Annotated[Path, typer.Option(
+    "--manifests-dir", help="Folder of frozen manifests.")]
+ResultsDirOpt = Annotated[Path, typer.Option("--results-dir", help="Folder of run results.")]

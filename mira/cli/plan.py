@@ -1,0 +1,168 @@
+"""`mira algorithms / plan / verify`: plan one mission and validate a paths file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mira.campaign.spec import DEADLINE_S
+from mira.cli.common import (
+    JsonOpt,
+    MapArg,
+    app,
+    print_json,
+    require_suffix,
+)
+from mira.errors import InputError
+
+
+@app.command("algorithms")
+def algorithms() -> None:
+    """List every registered planner with a one-line description."""
+    from mira.planners.registry import REGISTRY
+
+    for spec in REGISTRY.values():
+        extra = f" [profiles: {', '.join(spec.profiles)}]" if len(spec.profiles) > 1 else ""
+        typer.echo(f"{spec.name:26s} {spec.description}{extra}")
+
+
+@app.command("plan")
+def plan(
+    map_path: MapArg,
+    poses: Annotated[str, typer.Option(help='Ordered poses "r,c;r,c;..." (q0 first).',
+                                       show_default=False)],
+    algorithm: Annotated[str, typer.Option("--algorithm", "-a",
+                                           help="Planner (see `mira algorithms`).")] = "astar",
+    profile: Annotated[str | None, typer.Option(
+        help="Planner profile (default: the algorithm's first).")] = None,
+    seed: Annotated[int, typer.Option(help="Planner seed.")] = 0,
+    ceiling: Annotated[int | None, typer.Option(
+        help="Resident-node ceiling (graph planners).")] = None,
+    deadline: Annotated[float, typer.Option(help="Deadline per mission, seconds.")] = DEADLINE_S,
+    as_json: JsonOpt = False,
+    out: Annotated[Path | None, typer.Option(
+        "--out", "-o", help="Write the paths file (accepted by `mira verify`).")] = None,
+    plot: Annotated[Path | None, typer.Option(help="Draw the result as PNG.")] = None,
+    close: Annotated[list[str], typer.Option(
+        "--close", help="Apply a closure event from <map>.closures.json before a leg, "
+        "EVENT:LEG (LEG counts from 1; repeatable; planners that support map updates).")
+    ] = [],  # noqa: B006
+) -> None:
+    """Plan an ordered mission leg by leg, validate it independently, compare with A*."""
+    from mira.evaluate.mission import evaluate_mission
+    from mira.grid.io import load_grid
+    from mira.grid.missions import check_poses, format_poses, parse_poses
+    from mira.planners.registry import get_spec
+    from mira.util.seeding import rng_for
+    from mira.validate.paths_file import write_paths_file
+    from mira.warmup import warm_up
+
+    require_suffix(out, (".json",), "--out")
+    require_suffix(plot, (".png",), "--plot")
+    get_spec(algorithm).factory(profile)
+    if ceiling is not None and ceiling < 1:
+        raise InputError(f"--ceiling {ceiling}: must be a positive number of nodes")
+    if not deadline > 0:
+        raise InputError(f"--deadline {deadline}: must be positive")
+    grid = load_grid(map_path)
+    pose_arr = parse_poses(poses)
+    check_poses(grid, pose_arr)
+    updates = _closure_updates(map_path, grid, close, len(pose_arr) - 1, algorithm)
+    rng = rng_for("plan", grid.digest(), format_poses(pose_arr), algorithm, seed)
+    warm_up()
+    ev = evaluate_mission(grid, pose_arr, algorithm, rng, seed=seed, node_ceiling=ceiling,
+                          deadline_s=deadline, profile=profile, updates=updates)
+    doc = ev.to_json()
+    if out is not None:
+        write_paths_file(out, pose_arr, ev.legs_waypoints(), algorithm=algorithm, seed=seed)
+    if plot is not None:
+        from mira.plotting import plot_map
+
+        title = (f"{grid.name}: {algorithm} ({'validated' if ev.validated else ev.result.status}"
+                 f", length {ev.path_length:.1f})")
+        plot_map(grid, plot, poses=pose_arr, legs=[leg.waypoints for leg in ev.result.legs],
+                 title=title, roadmap=_roadmap_of(ev.result))
+    if as_json:
+        print_json(doc)
+    else:
+        typer.echo(_plan_text(doc))
+
+
+def _roadmap_of(result):
+    """The final roadmap of a roadmap planner's run, for --plot (None for other planners)."""
+    from mira.planners.graph.roadmap import RoadmapView
+
+    return result.artifacts if isinstance(result.artifacts, RoadmapView) else None
+
+
+def _closure_updates(map_path: Path, grid, items: list[str], n_legs: int, algorithm: str):
+    """Parse --close EVENT:LEG items against the map's closures sidecar."""
+    if not items:
+        return []
+    from mira.grid.io import closures_path, load_closures
+    from mira.planners.base import MapUpdate
+    from mira.planners.registry import supports_updates
+
+    if not supports_updates(algorithm):
+        raise InputError(f"--close: algorithm '{algorithm}' does not take map updates")
+    closures = load_closures(map_path, shape=grid.shape)
+    updates = []
+    for item in items:
+        name, sep, leg = item.rpartition(":")
+        if not sep or not leg.strip().isdigit():
+            raise InputError(f"--close '{item}': expected EVENT:LEG, e.g. gate-lower:5")
+        if name not in closures:
+            raise InputError(f"--close '{item}': no event '{name}' in "
+                             f"{closures_path(map_path)} (events: "
+                             f"{', '.join(closures) or 'none'})")
+        k = int(leg)
+        if not 1 <= k <= n_legs:
+            raise InputError(f"--close '{item}': LEG must be between 1 and {n_legs}")
+        updates.append(MapUpdate(k - 1, closures[name], name))
+    return updates
+
+
+def _plan_text(doc: dict) -> str:
+    ratio = f"{doc['ref_ratio']:.4f}" if doc["ref_ratio"] is not None else "n/a"
+    lines = [
+        f"algorithm:  {doc['algorithm']} (seed {doc['seed']})",
+        f"status:     {doc['status']}" + (f" ({doc['failure_reason']})"
+                                          if doc["failure_reason"] else ""),
+        f"validated:  {doc['validated']}",
+        f"legs:       {doc['legs_completed']}/{len(doc['leg_results'])}",
+        f"length:     {doc['path_length']:.3f} cells (A* reference "
+        f"{doc['reference_length'] or float('nan'):.3f}, ratio {ratio})",
+        f"wall time:  {doc['wall_time_s'] * 1000:.2f} ms",
+        f"checks:     {doc['collision_checks']} collision, {doc['search_expansions']} expansions",
+    ]
+    for ev in doc.get("events", []):
+        lines.append(f"event:      {ev['name']} before leg {ev['leg'] + 1} ({ev['method']}): "
+                     f"{ev['event_time_s'] * 1000:.2f} ms, {ev['nodes_added']} nodes added")
+    return "\n".join(lines)
+
+
+@app.command("verify")
+def verify(
+    map_path: MapArg,
+    paths: Annotated[Path, typer.Argument(
+        help='Paths file: {"poses": [[r,c],...], "legs": [[[r,c],...],...]}.',
+        show_default=False)],
+    as_json: JsonOpt = False,
+) -> None:
+    """Independently validate a paths file from any planner. Exit 0 valid, 1 invalid."""
+    from mira.grid.io import load_grid
+    from mira.validate.paths_file import read_paths_file
+    from mira.validate.validator import validate_mission
+
+    grid = load_grid(map_path)
+    pf = read_paths_file(paths)
+    rep = validate_mission(grid, pf.poses, pf.legs)
+    if as_json:
+        print_json(rep.to_dict())
+    else:
+        for key, value in rep.to_dict().items():
+            typer.echo(f"{key:20s} {value}")
+    if not rep.valid:
+        raise typer.Exit(1)
