@@ -201,3 +201,28 @@ def test_plan_with_a_closure_event(tmp_path, capsys):
 def test_version(capsys):
     code, out, _ = run(["--version"], capsys)
     assert code == 0 and out.startswith("mira ")
+
+
+# ------------------------------------------------------------------- the size budget (issue 12)
+
+
+def test_huge_generated_map_is_refused_before_any_allocation(tmp_path, capsys):
+    out = tmp_path / "m.npy"
+    code, _, err = run(["maps", "generate", "random", "--height", "100000", "--width", "100000",
+                        "--out", out], capsys)
+    assert code == 2 and "16,777,216" in err and "--allow-large" in err and not out.exists()
+
+
+def test_ceiling_above_the_free_cells_is_bad_input(tmp_path, capsys):
+    grid = tmp_path / "g.npy"
+    np.save(grid, np.ones((10, 12), dtype=bool))
+    code, _, err = run(["plan", grid, "--poses", "1,1;8,10", "-a", "mira-prm", "--ceiling",
+                        "1000000000"], capsys)
+    assert code == 2 and "120 free cells" in err and len(err.strip().splitlines()) == 1
+
+
+def test_absurd_target_count_is_bad_input(tmp_path, capsys):
+    grid = tmp_path / "g.npy"
+    np.save(grid, np.ones((10, 12), dtype=bool))
+    code, _, err = run(["missions", "generate", grid, "--targets", "1000000000"], capsys)
+    assert code == 2 and "--targets" in err

@@ -403,3 +403,45 @@ def test_map_files_relative_to_the_definition(tmp_path):
         ("open", "file", 40, 60, "maps/open.map"), ("open2", "empty", 40, 60, "maps/open.map")]
     doc["maps"] = {"files": ["maps/missing.map"]}
     _fails(_write(tmp_path, doc), "maps.files[0].path", "does not exist")
+
+
+# ------------------------------------------------------------------- the size budget (issue 12)
+
+
+@pytest.mark.parametrize(("changes", "field", "limit"), [
+    ({"seeds": 1_000_000_000}, "seeds", "10,000"),
+    ({"seeds": list(range(10_001))}, "seeds", "10,000"),
+    ({"maps": {"size": [100_000, 100_000], "families": {"bottleneck": [0]}}}, "maps.size",
+     "16,777,216"),
+    ({"missions": {"patterns": ["random"], "n_targets": [5000], "per_map": 2}},
+     "missions.n_targets[0]", "1,000"),
+    ({"missions": {"patterns": ["random"], "n_targets": [4], "per_map": 10**9}},
+     "missions.per_map", "1,000,000"),
+    ({"conditions": [{"label": "c", "node_ceiling": 10**9}]}, "conditions[0].node_ceiling",
+     "16,777,216"),
+])
+def test_definitions_beyond_the_size_budget_name_the_field_and_the_limit(tmp_path, changes,
+                                                                         field, limit):
+    msg = _fails(_write(tmp_path, _variant(**changes)), field, limit)
+    assert "\n" not in msg
+
+
+def test_run_keys_are_counted_before_they_are_built(tmp_path):
+    """The attack reproduction: `seeds: 100000` silently built 3.2 million run keys."""
+    doc = _variant(seeds=10_000, missions={"patterns": ["random"], "n_targets": [4],
+                                           "per_map": 40})
+    _fails(_write(tmp_path, doc), "conditions[0]", "1,000,000 run keys", "limits.run_keys")
+
+
+def test_limits_can_be_raised_explicitly(tmp_path):
+    doc = _variant(seeds=10_001, limits={"seeds": 20_000})
+    design = load_design(str(_write(tmp_path, doc, "ok.yaml")))
+    assert {r.seed for r in design.runs} == set(range(10_001))
+    _fails(_write(tmp_path, _variant(limits={"seeds": 0})), "limits.seeds", "positive")
+    _fails(_write(tmp_path, _variant(limits={"nodes": 5})), "limits.nodes", "unknown key")
+
+
+def test_negative_clearance_is_refused(tmp_path):
+    doc = _variant(missions={"patterns": ["random"], "n_targets": [4], "per_map": 2,
+                             "clearance": -5})
+    _fails(_write(tmp_path, doc), "missions.clearance", ">= 0")

@@ -1,6 +1,7 @@
 """The independent validator against a brute-force reference and on hand-made paths."""
 
 import numpy as np
+import pytest
 from _brute import brute_cells, brute_segment_free
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -119,3 +120,69 @@ def test_validator_counts_match_brute_force(case):
     assert rep.collision_cells == len(coll)
     assert rep.invalid_segments == bad_segments
     assert rep.valid == (not oob and not coll)
+
+
+@given(st.integers(2, 8), st.integers(2, 8), st.lists(st.tuples(st.integers(-40, 48),
+                                                                   st.integers(-40, 48)),
+                                                         min_size=2, max_size=4))
+@settings(max_examples=150)
+def test_far_off_grid_segments_are_counted_within_the_ring(h, w, pts):
+    """Off-grid cells are counted in the one-cell ring around the grid, exactly."""
+    grid = OccupancyGrid(np.ones((h, w), dtype=bool))
+    pts = np.asarray(pts)
+    rep = validate_mission(grid, np.array([pts[0], pts[-1]]), [pts])
+    ring = set()
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        ring |= {c for c in brute_cells(*a, *b) if -1 <= c[0] <= h and -1 <= c[1] <= w}
+    oob = {c for c in ring if not (0 <= c[0] < h and 0 <= c[1] < w)}
+    assert rep.out_of_bounds_cells == len(oob)
+    inside = all(0 <= r < h and 0 <= c < w for r, c in pts)
+    assert rep.valid == inside
+
+
+@pytest.mark.parametrize("far", [[100_000_000, 5], [2**31 - 1, 5], [-(2**31 - 1), 2**31 - 1]])
+def test_huge_waypoints_are_invalid_in_bounded_memory(far):
+    """The attack reproduction: a waypoint 10^8 cells away used to allocate gigabytes."""
+    import tracemalloc
+
+    grid = OccupancyGrid(np.ones((20, 30), dtype=bool))
+    poses = np.array([[2, 2], [5, 5]])
+    tracemalloc.start()
+    rep = validate_mission(grid, poses, [[[2, 2], far, [5, 5]]])
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert not rep.valid and rep.invalid_segments == 2 and rep.out_of_bounds_cells > 0
+    assert peak < 5_000_000  # bytes: bounded by the 20x30 grid, not by 10^8
+
+
+@pytest.mark.parametrize("bad", [[2**40, 5], [1e23, 5], [float("nan"), 5], [float("inf"), 1],
+                                 [2.5, 3], ["a", 3], [True, 3]])
+def test_non_integer_or_huge_waypoints_are_an_invalid_path_not_an_error(bad):
+    grid = OccupancyGrid(np.ones((20, 30), dtype=bool))
+    rep = validate_mission(grid, np.array([[2, 2], [5, 5]]), [[[2, 2], bad, [5, 5]]])
+    assert not rep.valid and rep.invalid_segments >= 1
+
+
+@pytest.mark.parametrize("coord", ["100000000000000000000000", "1e23", "1099511627776"])
+def test_verify_rejects_huge_coordinates_with_one_line(tmp_path, capsys, coord):
+    from _cli import run
+
+    grid_path = tmp_path / "g.npy"
+    np.save(grid_path, np.ones((20, 30), dtype=bool))
+    paths = tmp_path / "p.json"
+    leg = f"[[2, 2], [{coord}, 5], [5, 5]]"
+    paths.write_text(f'{{"poses": [[2, 2], [5, 5]], "legs": [{leg}]}}')
+    code, out, err = run(["verify", grid_path, paths], capsys)
+    assert code == 2 and "p.json" in err and "legs[0]" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_verify_of_a_far_but_int32_waypoint_is_an_invalid_path(tmp_path, capsys):
+    from _cli import run
+
+    grid_path = tmp_path / "g.npy"
+    np.save(grid_path, np.ones((20, 30), dtype=bool))
+    paths = tmp_path / "p.json"
+    paths.write_text('{"poses": [[2, 2], [5, 5]], "legs": [[[2, 2], [100000000, 5], [5, 5]]]}')
+    code, out, _ = run(["verify", grid_path, paths, "--json"], capsys)
+    assert code == 1 and '"valid": false' in out

@@ -15,6 +15,7 @@ from typing import Any, NoReturn
 
 import yaml
 
+from mira.campaign.spec import LIMITS
 from mira.errors import InputError
 
 # ---------------------------------------------------------------------------- field checks
@@ -28,6 +29,7 @@ class _Ctx:
         self.file = str(path)
         self.checked: set[tuple[str, str, str]] = set()
         self.defaults: dict[tuple[str, str], Any] = {}
+        self.limits = LIMITS  # the definition's `limits:` replace it once parsed
 
     def fail(self, where: str, msg: str) -> NoReturn:
         """Raise the InputError for field `where`."""
@@ -126,8 +128,15 @@ def _unique(ctx: _Ctx, values: list, where: str) -> tuple:
 def _seeds(ctx: _Ctx, value: Any, where: str) -> tuple[int, ...]:
     """Planner seeds: a count n (seeds 0..n-1) or an explicit list of non-negative integers."""
     if _is_int(value):
-        return tuple(range(_int(ctx, value, where)))
+        count = _int(ctx, value, where)
+        if count > ctx.limits.seeds:
+            ctx.fail(where, f"{count:,d} seeds is more than the limit of {ctx.limits.seeds:,d} "
+                            "(raise limits.seeds in the definition to allow it)")
+        return tuple(range(count))
     items = _items(ctx, value, where, scalar_ok=False)
+    if len(items) > ctx.limits.seeds:
+        ctx.fail(where, f"{len(items):,d} seeds is more than the limit of "
+                        f"{ctx.limits.seeds:,d} (raise limits.seeds to allow it)")
     return _unique(ctx, [_int(ctx, s, _at(where, i), 0) for i, s in enumerate(items)], where)
 
 

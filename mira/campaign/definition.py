@@ -11,6 +11,7 @@ reader are in `mira.campaign.checks`.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,7 +31,14 @@ from mira.campaign.checks import (
     _text,
     _unique,
 )
-from mira.campaign.spec import SEQUENCE_MISSION, SEQUENCE_PATROL, MapSpec, Protocol
+from mira.campaign.spec import (
+    LIMITS,
+    SEQUENCE_MISSION,
+    SEQUENCE_PATROL,
+    Limits,
+    MapSpec,
+    Protocol,
+)
 from mira.errors import InputError
 from mira.grid.families import generate_map, get_family, make_params
 from mira.grid.missions import PATTERNS
@@ -38,7 +46,8 @@ from mira.grid.missions import PATTERNS
 DEFAULT_DIR = Path("experiments")
 DEFAULT_SIZE = (96, 128)
 
-_TOP_KEYS = ("title", "factor", "notes", "runtime", "analysis", "protocol", "maps", "missions",
+_TOP_KEYS = ("title", "factor", "notes", "runtime", "limits", "analysis", "protocol", "maps",
+             "missions",
              "seeds", "algorithms", "sequence", "conditions")
 _TOP_REQUIRED = ("title", "factor", "protocol", "maps", "missions", "seeds", "conditions")
 _PROTOCOL_KEYS = ("deadline_s", "par_factor", "seeds_per_unit", "resamples")
@@ -108,6 +117,8 @@ class Definition:
     notes: str = ""
     runtime: str = ""
     """How long `mira run` took, as measured (free text, shown by `mira list`)."""
+    limits: Limits = LIMITS
+    """The size budget (campaign.spec.Limits), raised explicitly under `limits:`."""
     analysis: str = ""
     """Which paper analysis `mira analyze` applies (e.g. exp9 for a frozen-holdout-style
     study on one's own maps); empty: the one named like the file."""
@@ -132,7 +143,11 @@ def _parse_size(ctx: _Ctx, value: Any, where: str) -> tuple[int, int]:
     """[height, width], positive integers."""
     if not isinstance(value, list) or len(value) != 2:
         ctx.fail(where, f"must be [height, width], got {_show(value)}")
-    return _int(ctx, value[0], _at(where, 0)), _int(ctx, value[1], _at(where, 1))
+    h, w = _int(ctx, value[0], _at(where, 0)), _int(ctx, value[1], _at(where, 1))
+    if h * w > ctx.limits.map_cells:
+        ctx.fail(where, f"{h} x {w} = {h * w:,d} cells is more than the limit of "
+                        f"{ctx.limits.map_cells:,d} (raise limits.map_cells to allow it)")
+    return h, w
 
 
 def _family_maps(ctx: _Ctx, name: Any, value: Any, where: str,
@@ -205,12 +220,16 @@ def _parse_missions(ctx: _Ctx, value: Any) -> MissionPlan:
                      f"unknown pattern {_show(p)} (choose from: {', '.join(PATTERNS)})")
     counts = _items(ctx, doc["n_targets"], _at(w, "n_targets"))
     counts = [_int(ctx, n, _at(_at(w, "n_targets"), i)) for i, n in enumerate(counts)]
+    for i, n in enumerate(counts):
+        if n > ctx.limits.targets:
+            ctx.fail(_at(_at(w, "n_targets"), i), f"{n:,d} targets is more than the limit of "
+                     f"{ctx.limits.targets:,d} (raise limits.targets to allow it)")
     return MissionPlan(
         patterns=_unique(ctx, pats, _at(w, "patterns")),
         n_targets=_unique(ctx, counts, _at(w, "n_targets")),
         per_map=_int(ctx, doc["per_map"], _at(w, "per_map")),
         seed_base=_int(ctx, doc.get("seed_base", 0), _at(w, "seed_base"), 0),
-        clearance=_number(ctx, doc.get("clearance", 1.5), _at(w, "clearance")),
+        clearance=_number(ctx, doc.get("clearance", 1.5), _at(w, "clearance"), minimum=0.0),
         min_separation=_number(ctx, doc.get("min_separation", 6.0), _at(w, "min_separation"),
                                minimum=0.0),
     )
@@ -262,6 +281,33 @@ def _condition_algorithms(ctx: _Ctx, doc: dict, where: str,
     return algs
 
 
+def _ceiling(ctx: _Ctx, value: Any, where: str) -> int:
+    """A node ceiling: a positive integer no larger than the largest map allowed."""
+    ceiling = _int(ctx, value, where)
+    if ceiling > ctx.limits.map_cells:
+        ctx.fail(where, f"{ceiling:,d} nodes is more than the limit of "
+                        f"{ctx.limits.map_cells:,d} (limits.map_cells, the most cells a map may "
+                        "have)")
+    return ceiling
+
+
+def _parse_limits(ctx: _Ctx, value: Any) -> Limits:
+    """limits: {run_keys, map_cells, seeds, targets}, positive integers raising the budget."""
+    if value is None:
+        return LIMITS
+    doc = _mapping(ctx, value, "limits", tuple(f.name for f in dataclasses.fields(Limits)))
+    return dataclasses.replace(LIMITS, **{k: _int(ctx, v, _at("limits", k))
+                                          for k, v in doc.items()})
+
+
+def _check_mission_count(ctx: _Ctx, maps: tuple[MapSpec, ...], plan: MissionPlan) -> None:
+    """Missions drawn = maps x patterns x target counts x per_map, within limits.run_keys."""
+    n = len(maps) * len(plan.patterns) * len(plan.n_targets) * plan.per_map
+    if n > ctx.limits.run_keys:
+        ctx.fail("missions.per_map", f"{n:,d} missions is more than the limit of "
+                 f"{ctx.limits.run_keys:,d} (raise limits.run_keys to allow it)")
+
+
 def _parse_condition(ctx: _Ctx, value: Any, where: str, plan: MissionPlan,
                      default_algs: tuple[AlgorithmEntry, ...] | None,
                      seeds: tuple[int, ...]) -> Condition:
@@ -281,7 +327,8 @@ def _parse_condition(ctx: _Ctx, value: Any, where: str, plan: MissionPlan,
     return Condition(
         label=label, algorithms=algs,
         seeds=_seeds(ctx, doc["seeds"], _at(where, "seeds")) if "seeds" in doc else seeds,
-        node_ceiling=None if ceiling is None else _int(ctx, ceiling, _at(where, "node_ceiling")),
+        node_ceiling=(None if ceiling is None
+                      else _ceiling(ctx, ceiling, _at(where, "node_ceiling"))),
         n_targets=n_targets, pattern=pattern, closure=closure, closure_before_leg=before,
         notes=str(doc.get("notes") or ""))
 
@@ -340,8 +387,10 @@ def _parse(path: Path) -> Definition:
     """Read and validate one definition file."""
     ctx = _Ctx(path)
     doc = _mapping(ctx, _read_yaml(path), "", _TOP_KEYS, _TOP_REQUIRED)
+    ctx.limits = _parse_limits(ctx, doc.get("limits"))
     maps = _parse_maps(ctx, doc["maps"])
     plan = _parse_missions(ctx, doc["missions"])
+    _check_mission_count(ctx, maps, plan)
     seeds = _seeds(ctx, doc["seeds"], "seeds")
     sequence = _parse_sequence(ctx, doc.get("sequence"))
     return Definition(
@@ -351,6 +400,7 @@ def _parse(path: Path) -> Definition:
         conditions=_parse_conditions(ctx, doc, plan, maps, sequence, seeds),
         notes=str(doc.get("notes") or ""),
         runtime=_text(ctx, doc["runtime"], "runtime") if "runtime" in doc else "",
+        limits=ctx.limits,
         analysis=_text(ctx, doc["analysis"], "analysis") if "analysis" in doc else "")
 
 

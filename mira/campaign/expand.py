@@ -74,10 +74,29 @@ def _check_unique(defn: Definition, runs: list[RunSpec]) -> None:
                              f"'{run.algorithm}', seed {run.seed})")
 
 
+def _selected(cond: Condition, mission: MissionSpec) -> bool:
+    """Whether a condition's filters keep a mission."""
+    return ((cond.n_targets is None or mission.n_targets == cond.n_targets)
+            and (cond.pattern is None or mission.pattern == cond.pattern))
+
+
+def _check_run_keys(defn: Definition, missions: list[MissionSpec]) -> None:
+    """InputError before building them when the run keys would exceed limits.run_keys."""
+    total = 0
+    for i, cond in enumerate(defn.conditions):
+        n = sum(_selected(cond, m) for m in missions)
+        total += n * len(cond.algorithms) * len(cond.seeds)
+        if total > defn.limits.run_keys:
+            raise InputError(f"{defn.source}: conditions[{i}]: the definition expands to more "
+                             f"than {defn.limits.run_keys:,d} run keys (limits.run_keys; raise "
+                             "it in the definition to allow more)")
+
+
 def expand(defn: Definition) -> Design:
     """Expand a definition into its maps, missions and run keys (deterministic order)."""
     by_map = _missions(defn)
     all_missions = [mis for m in defn.maps for mis in by_map[m.map_id]]
+    _check_run_keys(defn, all_missions)
     runs: list[RunSpec] = []
     records = 0
     for i, cond in enumerate(defn.conditions):

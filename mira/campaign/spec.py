@@ -35,6 +35,25 @@ def par2(wall_time_s: Any, validated: Any, deadline_s: float = DEADLINE_S,
     return float(out) if out.ndim == 0 else out
 
 
+@dataclass(frozen=True)
+class Limits:
+    """The size budget of a definition or a command. Past it, one error line names the field
+    and the limit; a definition may raise a limit explicitly under `limits:`, a command with
+    `--allow-large`. The defaults hold 20x the paper's largest campaign (Exp.1: 50,400 keys)."""
+
+    run_keys: int = 1_000_000
+    """Run keys (and drawn missions) of one definition."""
+    map_cells: int = 4096 * 4096
+    """Cells of one generated map (height x width); also bounds a node ceiling."""
+    seeds: int = 10_000
+    """Planner seeds of one definition or condition."""
+    targets: int = 1_000
+    """Inspection targets of one mission."""
+
+
+LIMITS = Limits()
+"""The default size budget."""
+
 SEQUENCE_MISSION = "mission"
 """Plan the mission's legs q0 -> q1 -> ... -> qm once."""
 SEQUENCE_PATROL = "patrol"

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from mira.campaign.spec import LIMITS
 from mira.cli.common import (
     ExpArg,
     ExperimentsDirOpt,
@@ -41,12 +42,19 @@ def maps_generate(
     width: Annotated[int, typer.Option(help="Columns.")] = 128,
     param: Annotated[list[str], typer.Option(
         "--param", "-p", help="Override a family parameter, KEY=VALUE (repeatable).")] = [],  # noqa: B006
+    allow_large: Annotated[bool, typer.Option(
+        "--allow-large", help=f"Allow maps of more than {LIMITS.map_cells:,d} cells.")] = False,
 ) -> None:
     """Generate a seeded map; closure events (gate-closure) go to <out>.closures.json."""
     from mira.grid.families import generate_map
     from mira.grid.io import closures_path, save_closures, save_grid
 
     require_suffix(out, (".npy", ".map"), "--out")
+    if height < 1 or width < 1:
+        raise InputError(f"--height {height} --width {width}: both must be positive")
+    if height * width > LIMITS.map_cells and not allow_large:
+        raise InputError(f"--height {height} --width {width}: {height * width:,d} cells is more "
+                         f"than the limit of {LIMITS.map_cells:,d} (pass --allow-large)")
     gm = generate_map(family, seed, height, width, **parse_params(param))
     save_grid(gm.grid, out)
     msg = f"wrote {out} ({gm.grid.height}x{gm.grid.width}, {100 * gm.grid.free_fraction:.1f}% free)"
@@ -111,6 +119,8 @@ def missions_generate(
     as_json: JsonOpt = False,
 ) -> None:
     """Draw an ordered mission (deployment pose + targets) and print it as --poses text."""
+    if not 1 <= targets <= LIMITS.targets:
+        raise InputError(f"--targets {targets}: must be between 1 and {LIMITS.targets:,d}")
     from mira.grid.families import closure_keep_out
     from mira.grid.io import load_closures, load_grid
     from mira.grid.missions import format_poses, generate_mission

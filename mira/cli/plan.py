@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from mira.campaign.spec import DEADLINE_S
+from mira.campaign.spec import DEADLINE_S, LIMITS
 from mira.cli.common import (
     JsonOpt,
     MapArg,
@@ -68,6 +68,12 @@ def plan(
         raise InputError(f"--deadline {deadline}: must be positive")
     grid = load_grid(map_path)
     pose_arr = parse_poses(poses)
+    if len(pose_arr) > LIMITS.targets + 1:
+        raise InputError(f"--poses: {len(pose_arr):,d} poses is more than the limit of "
+                         f"{LIMITS.targets + 1:,d}")
+    if ceiling is not None and ceiling > grid.free_count:
+        raise InputError(f"--ceiling {ceiling:,d}: more than the map's {grid.free_count:,d} "
+                         f"free cells ({map_path})")
     check_poses(grid, pose_arr)
     updates = _closure_updates(map_path, grid, close, len(pose_arr) - 1, algorithm)
     rng = rng_for("plan", grid.digest(), format_poses(pose_arr), algorithm, seed)

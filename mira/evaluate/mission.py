@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from mira.campaign.spec import DEADLINE_S, PAR_FACTOR, par2
+from mira.errors import InputError
 from mira.evaluate.reference import ReferenceLeg, reference_legs
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import Budget, MapUpdate, MissionResult
@@ -162,6 +163,9 @@ def planning_call(grid: OccupancyGrid, algorithm: str, *, profile: str | None = 
     spec = get_spec(algorithm)
     planner = spec.factory(profile, overrides)
     node_ceiling = spec.bound_ceiling(node_ceiling)
+    if node_ceiling is not None and node_ceiling > grid.free_count:
+        raise InputError(f"node ceiling {node_ceiling:,d} is more than the map's "
+                         f"{grid.free_count:,d} free cells")
     return PlanningCall(planner, fresh_grid(grid), Budget(node_ceiling=node_ceiling),
                         node_ceiling, updates)
 

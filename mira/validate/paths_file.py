@@ -16,6 +16,7 @@ import numpy as np
 
 from mira.errors import InputError
 from mira.util.atomic import write_text_atomic
+from mira.validate.validator import COORD_LIMIT
 
 
 @dataclass(frozen=True)
@@ -38,6 +39,9 @@ def _int_pairs(value: object, where: str, path: Path, allow_empty: bool) -> np.n
         ):
             raise InputError(f"{path}: '{where}' item {k} must be [row, col] integers, got "
                              f"{json.dumps(item)[:60]}")
+        if any(abs(x) >= COORD_LIMIT for x in item):
+            raise InputError(f"{path}: '{where}' item {k}: coordinates must lie within "
+                             f"+-2**31, got {json.dumps(item)[:60]}")
     return np.asarray(value, dtype=np.int64).reshape(-1, 2)
 
 
