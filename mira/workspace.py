@@ -70,20 +70,33 @@ class Validation:
 
 def validate_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
                         manifests_dir: Path = MANIFESTS_DIR,
-                        results_dir: Path = RESULTS_DIR) -> Validation:
-    """Check the frozen manifest against its definition, then the results when there are any."""
+                        results_dir: Path = RESULTS_DIR, *, deep: bool = False) -> Validation:
+    """Check the frozen manifest against its definition, then the results when there are any.
+
+    `deep` also rebuilds every map and mission from its spec and compares the content
+    (`deep_problems`), and re-validates every record, not only the `ok` ones (`check_results`).
+    InputError when `results_dir` exists but is not a directory.
+    """
+    from mira.campaign.manifest import deep_problems
+    from mira.errors import InputError
     from mira.records.schema import records_dir
     from mira.run.checks import check_results
 
+    if Path(results_dir).exists() and not Path(results_dir).is_dir():
+        raise InputError(f"--results-dir {results_dir}: is a file, not a folder")
     path = experiment_path(experiment, experiments_dir)
     design = load_design(str(path), experiments_dir)
     directory = manifest_dir(design.experiment, manifests_dir)
     out = Validation(manifest_problems=check_manifest(directory, design))
     if any(p.severity == ERROR for p in out.manifest_problems):
         return out
-    if records_dir(Path(results_dir), design.experiment).exists():
+    manifest = load_manifest(directory)
+    if deep:
+        out.manifest_problems += deep_problems(manifest, path.parent)
+    if records_dir(Path(results_dir), design.experiment).exists() or (
+            Path(results_dir) / design.experiment).is_file():
         out.results_checked = True
-        out.result_problems = check_results(load_manifest(directory), Path(results_dir))
+        out.result_problems = check_results(manifest, Path(results_dir), deep=deep)
     return out
 
 
@@ -93,19 +106,21 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
                        allow_incomplete: bool = False):
     """Analyse the records of a frozen experiment into results/<exp>/{tables,figures}.
 
-    Refuses (InputError) when `mira validate` would report problems, unless
-    `allow_incomplete`, in which case missing records are allowed and every table says so.
+    Refuses (InputError) when a part file is unreadable or foreign (naming it and
+    `mira repair`), or when `mira validate` would report problems, unless `allow_incomplete`,
+    in which case missing records are allowed and every table says so.
     """
     from mira.analysis.analyze import analyze
     from mira.campaign.definition import load_definition
     from mira.errors import InputError
-    from mira.records.io import read_frame
+    from mira.records.io import read_frame, require_usable_results
     from mira.records.schema import records_dir
 
     path = experiment_path(experiment, experiments_dir)
     kind = load_definition(str(path), experiments_dir).analysis or path.stem
     directory = manifest_dir(path.stem, manifests_dir)
     manifest = load_manifest(directory)
+    require_usable_results(Path(results_dir), manifest.experiment)
     rdir = records_dir(Path(results_dir), manifest.experiment)
     if not rdir.exists():
         raise InputError(f"no records for {manifest.experiment} in {rdir}: run "
@@ -118,3 +133,43 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     return analyze(kind, read_frame(rdir), manifest.protocol,
                    Path(results_dir) / manifest.experiment, resamples=resamples, seed=seed,
                    allow_incomplete=allow_incomplete, expected_keys=manifest.runs)
+
+
+@dataclass
+class Repair:
+    """What `mira repair` did: the part files moved aside and the readable parts left."""
+
+    records_dir: Path
+    quarantine_dir: Path
+    moved: list[tuple[Path, Path, str]] = field(default_factory=list)
+    """(from, to, why) of each part file moved into quarantine."""
+    kept: int = 0
+    """Readable part files left in place, untouched."""
+
+
+def repair_results(experiment: str, results_dir: Path = RESULTS_DIR) -> Repair:
+    """Move an experiment's unreadable or foreign part files into results/<exp>/quarantine/
+    (kept, never deleted; readable parts untouched), under the run lock, so `mira run` can
+    resume and rerun their keys. InputError when a results path is a file."""
+    from mira.errors import InputError
+    from mira.records.io import (
+        part_files,
+        quarantine_dir,
+        quarantine_parts,
+        results_layout_problem,
+    )
+    from mira.records.schema import records_dir
+    from mira.run.store import exclusive, lock_path
+
+    name = Path(experiment).stem
+    problem = results_layout_problem(Path(results_dir), name)
+    if problem:
+        raise InputError(problem)
+    rdir = records_dir(Path(results_dir), name)
+    out = Repair(rdir, quarantine_dir(rdir))
+    if not rdir.is_dir():
+        return out
+    with exclusive(lock_path(Path(results_dir), name)):  # the runner's own lock
+        out.moved = quarantine_parts(rdir)
+        out.kept = len(part_files(rdir))
+    return out

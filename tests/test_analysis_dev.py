@@ -18,6 +18,7 @@ from statsmodels.stats.multitest import multipletests
 
 from mira.analysis import development as D
 from mira.analysis import paper_dev as P
+from mira.analysis import verdict as V
 from mira.analysis.analyze import ANALYSES, analyze
 from mira.analysis.exp8 import from_label, from_overrides
 from mira.campaign.spec import Protocol
@@ -54,11 +55,12 @@ def exp1_outcome(alg: str, cond: str, m: int, s: int) -> tuple[bool, float, floa
     return True, 0.03 + 0.003 * m + 0.0002 * s, 1.05 + 0.002 * m
 
 
-def exp1_records() -> pd.DataFrame:
+def exp1_records(missions: int = 6,
+                 conditions: tuple[str, ...] = ("targets-2", "targets-4")) -> pd.DataFrame:
     """The synthetic Exp.1 records."""
     rows = []
-    for cond in ("targets-2", "targets-4"):
-        for m in range(6):
+    for cond in conditions:
+        for m in range(missions):
             for alg in ("mira-prm", "prm"):
                 for s in range(2):
                     ok, t, ratio = exp1_outcome(alg, cond, m, s)
@@ -119,6 +121,41 @@ def test_exp1_wilcoxon_against_scipy(exp1):
     assert time["p_wilcoxon_holm"].to_numpy(float) == pytest.approx(holm)
     ratio = pw[pw["endpoint"] == D.RATIO_EP.label].set_index("condition")
     assert ratio.loc["targets-2", "n"] == 5                       # complete-seed missions
+
+
+def test_exp1_interpretation_follows_the_holm_p(exp1):
+    pw = by_name(exp1)["exp1_pairwise"].frame
+    pick = pw.set_index(["endpoint", "condition"])
+    # time: MIRA-PRM is slower on all 6 missions (diff > 0, lower is better): exact Wilcoxon
+    # p = 2/64 per condition, Holm over the 2 conditions 2 x 2/64 -> not significant
+    t4 = pick.loc[(D.TIME_EP.label, "targets-4")]
+    assert t4["n"] == 6 and t4["ci_low"] > 0
+    assert t4["p_wilcoxon"] == pytest.approx(2 / 64)
+    assert t4["p_wilcoxon_holm"] == pytest.approx(2 * 2 / 64)
+    assert t4["interpretation"] == "favourable estimate for PRM, not significant"
+    # ratio at targets-4: MIRA-PRM lower on all 6 missions -> the estimate favours it
+    r4 = pick.loc[(D.RATIO_EP.label, "targets-4")]
+    assert r4["n"] == 6 and r4["ci_high"] < 0 and r4["p_wilcoxon_holm"] >= 0.05
+    assert r4["interpretation"] == "favourable estimate for MIRA-PRM, not significant"
+    # ratio at targets-2: 5 complete-seed missions cannot reach p < 0.05 (2/32), whatever the CI
+    r2 = pick.loc[(D.RATIO_EP.label, "targets-2")]
+    assert r2["n"] == 5 and r2["ci_high"] < 0
+    assert r2["interpretation"] == "not testable with 5 missions"
+    notes = by_name(exp1)["exp1_pairwise"].notes
+    assert V.rule_note("p_wilcoxon_holm", V.WILCOXON, unit="mission") in notes
+
+
+def test_exp1_interpretation_significant_with_eight_missions(tmp_path):
+    # one condition of 8 missions: exact Wilcoxon p = 2/256, a Holm family of one row
+    res = analyze("exp1", exp1_records(8, ("targets-4",)), PROTOCOL, tmp_path)
+    pick = by_name(res)["exp1_pairwise"].frame.set_index("endpoint")
+    time, ratio = pick.loc[D.TIME_EP.label], pick.loc[D.RATIO_EP.label]
+    assert time["n"] == 8 and time["ci_low"] > 0
+    assert time["p_wilcoxon_holm"] == pytest.approx(2 / 256)
+    assert time["interpretation"] == "favours PRM"                # faster
+    assert ratio["n"] == 8 and ratio["ci_high"] < 0
+    assert ratio["p_wilcoxon_holm"] == pytest.approx(2 / 256)
+    assert ratio["interpretation"] == "favours MIRA-PRM"          # shorter paths
 
 
 def test_exp1_files_and_notes(exp1):
@@ -209,6 +246,10 @@ def test_exp2_collapse_and_nodes_by_query(tmp_path):
     assert any(p.name == "nodes_added_by_query.png" for p in res.figures)
     pw = t["exp2_pairwise"].frame
     assert set(pw["baseline"]) == {"PRM"}                             # only what is present
+    # 2 missions (1 complete-seed mission for the ratio): fewer than 3 units
+    assert list(pw["n"]) == [2, 2, 1]
+    assert list(pw["interpretation"]) == ["not testable with 2 missions"] * 2 + [
+        "not testable with 1 mission"]
 
 
 # ------------------------------------------------------------------------------- Exp.5
@@ -251,6 +292,8 @@ def test_exp5_reductions(tmp_path):
     assert summ.loc[("pcs-aisle", "Full rebuild"), "event_ratio"] == pytest.approx(1.05)
     pw = t["exp5_pairwise"].frame
     assert (pw["n"] == 3).all()                                   # unit = mission x closure
+    # 3 missions are enough units, but the exact Wilcoxon over 3 cannot reach 0.05 (2/8)
+    assert (pw["interpretation"] == "not testable with 3 missions").all()
     assert any("gate-upper" in n for n in t["exp5_local_repair"].notes)
 
 

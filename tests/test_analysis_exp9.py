@@ -16,6 +16,7 @@ from statsmodels.stats.multitest import multipletests
 
 from mira.analysis import paper
 from mira.analysis import stats as S
+from mira.analysis import verdict as V
 from mira.analysis.analyze import analyze
 from mira.analysis.tables import Table, to_latex, to_markdown, to_text
 from mira.campaign.spec import Protocol, RunSpec
@@ -55,12 +56,12 @@ def row(run: RunSpec, fam: str, ok: bool, t: float, length: float, resident: int
             "ref_ratio": length / 9.0, "min_clearance": 1.0, "nodes_resident_max": resident}
 
 
-def holdout() -> tuple[pd.DataFrame, list[RunSpec]]:
+def holdout(maps_per_family: int = 2) -> tuple[pd.DataFrame, list[RunSpec]]:
     """The synthetic records and their run specs (core + resource-72)."""
     rows, specs = [], []
     for alg in ALGS:
         for fam in FAMILIES:
-            for m in range(2):
+            for m in range(maps_per_family):
                 for k in range(2):
                     for s in range(3):
                         run = spec(alg, fam, m, k, s)
@@ -71,7 +72,7 @@ def holdout() -> tuple[pd.DataFrame, list[RunSpec]]:
                                         resident))
                         specs.append(run)
     for fam in FAMILIES:
-        for m in range(2):
+        for m in range(maps_per_family):
             for k in range(2):
                 run = spec("mira-prm", fam, m, k, 0, "resource-72", 72)
                 resident = 73 if (fam, m, k) == ("maze", 0, 0) else 72
@@ -85,6 +86,14 @@ def result(tmp_path_factory):
     """One analysis of the full synthetic holdout."""
     df, specs = holdout()
     out = tmp_path_factory.mktemp("exp9")
+    return analyze("exp9", df, PROTOCOL, out, seed=7, expected_keys=specs)
+
+
+@pytest.fixture(scope="module")
+def wide(tmp_path_factory):
+    """The same design over 3 maps per family (9 maps): enough maps for Holm p < 0.05."""
+    df, specs = holdout(maps_per_family=3)
+    out = tmp_path_factory.mktemp("exp9-wide")
     return analyze("exp9", df, PROTOCOL, out, seed=7, expected_keys=specs)
 
 
@@ -163,15 +172,74 @@ def test_common_success_time_and_length_use_exact_seed_pairs(result):
     time_prm = effect(result, "common-success time", "PRM")
     assert time_prm["n_units"] == 8                              # no maze unit has a pair
     assert time_prm["effect"] == pytest.approx(-100.0)          # 0.5 s vs MIRA 1.0 s
-    assert time_prm["interpretation"] == "favours PRM"
     assert effect(result, "common-success time", "PRM*")["n_units"] == 12
     le = effect(result, "common-success time", "LE-HG-PRM")
     assert le["effect"] == pytest.approx(75.0)
-    assert le["interpretation"] == "favours MIRA-PRM"
     assert effect(result, "path length", "PRM")["effect"] == pytest.approx(100 / 11)
     same = effect(result, "path length", "PRM*")
     assert same["effect"] == pytest.approx(0.0)
+
+
+def test_interpretation_not_testable_with_four_maps(result):
+    # 8 units on the 4 non-maze maps and a CI of -100 on both sides: the CI alone would
+    # favour PRM, but 4 maps cannot reach p < 0.05 (smallest exact p 2/16)
+    r = effect(result, "common-success time", "PRM")
+    assert (r["n_units"], r["n_maps"]) == (8, 4)
+    assert r["ci_high"] < 0
+    assert r["p_raw"] == pytest.approx(2 / 16)
+    assert r["interpretation"] == "not testable with 4 maps"
+
+
+def test_interpretation_favourable_but_not_significant_after_holm(result):
+    # 6 maps all favouring MIRA-PRM: raw p = 2/64, but Holm over the 3 baselines of the
+    # endpoint (2/64, 2/64 for PRM*, 2/16 for PRM) lifts it to 3 x 2/64 = 0.09375
+    le = effect(result, "common-success time", "LE-HG-PRM")
+    assert (le["n_units"], le["n_maps"]) == (12, 6)
+    assert le["ci_low"] > 0
+    assert le["p_raw"] == pytest.approx(2 / 64)
+    assert le["p_holm"] == pytest.approx(3 * 2 / 64)
+    assert le["interpretation"] == "favourable estimate for MIRA-PRM, not significant"
+
+
+def test_interpretation_no_clear_difference(result):
+    # PRM* paths equal MIRA-PRM's: the effect and its CI are 0 on 6 testable maps
+    same = effect(result, "path length", "PRM*")
+    assert (same["n_units"], same["n_maps"]) == (12, 6)
+    assert same["ci_low"] <= 0 <= same["ci_high"]
+    assert same["p_holm"] == pytest.approx(1.0)
     assert same["interpretation"] == "no clear difference"
+
+
+def test_interpretation_significant_with_nine_maps(wide):
+    # 9 maps: PRM's 6 non-maze maps give raw p = 2/64; Holm over 2/512, 2/512 (PRM*, LE-HG-PRM)
+    # and 2/64 keeps it at 2/64 < 0.05, and its CI (-100 on both sides) excludes 0
+    t = effect(wide, "common-success time", "PRM")
+    assert (t["n_units"], t["n_maps"]) == (12, 6)
+    assert t["ci_low"] == pytest.approx(-100.0) and t["ci_high"] == pytest.approx(-100.0)
+    assert t["p_holm"] == pytest.approx(2 / 64) and t["p_holm"] < 0.05
+    assert t["interpretation"] == "favours PRM"
+    le = effect(wide, "common-success time", "LE-HG-PRM")
+    assert (le["n_units"], le["n_maps"]) == (18, 9)
+    assert le["ci_low"] > 0 and le["p_holm"] == pytest.approx(3 * 2 / 512)
+    assert le["interpretation"] == "favours MIRA-PRM"
+    same = effect(wide, "path length", "PRM*")
+    assert same["n_maps"] == 9 and same["ci_low"] <= 0 <= same["ci_high"]
+    assert same["interpretation"] == "no clear difference"
+
+
+def test_interpretation_not_testable_with_one_unit(tmp_path):
+    # one mission on one map (PRM validates all its seeds): CI [-100, -100] and p = 1. The CI
+    # alone would favour PRM; one unit is not testable
+    df, _ = holdout()
+    one = df[df["mission_id"] == "rooms_0_m1"]
+    res = analyze("exp9", one, PROTOCOL, tmp_path, seed=7)
+    r = effect(res, "common-success time", "PRM")
+    assert (r["n_units"], r["n_maps"]) == (1, 1)
+    assert r["ci_low"] == pytest.approx(-100.0) and r["ci_high"] == pytest.approx(-100.0)
+    assert r["p_raw"] == 1.0
+    assert r["interpretation"] == "not testable with 1 unit"
+    assert set(table(res, "table4_pairwise_effects")["interpretation"]) == {
+        "not testable with 1 unit"}
 
 
 def test_holm_column_matches_statsmodels(result):
@@ -181,13 +249,11 @@ def test_holm_column_matches_statsmodels(result):
         np.testing.assert_allclose(block["p_holm"], multipletests(p, method="holm")[1])
 
 
-def test_interpretation_phrases():
-    from mira.analysis.exp9 import interpretation
-
-    assert interpretation(1.0, 3.0, "prm") == "favours MIRA-PRM"
-    assert interpretation(-3.0, -1.0, "prm-star") == "favours PRM*"
-    assert interpretation(-1.0, 3.0, "prm") == "no clear difference"
-    assert interpretation(np.nan, np.nan, "prm") == "not estimable"
+def test_table4_states_the_rule_in_a_note(result):
+    notes = {t.name: t for t in result.tables}["table4_pairwise_effects"].notes
+    assert V.rule_note("p_holm", V.SIGN_FLIP) in notes
+    md = (result.out_dir / "tables" / "table4_pairwise_effects.md").read_text()
+    assert V.rule_note("p_holm", V.SIGN_FLIP) in md
 
 
 # ------------------------------------------------------------------------------- others

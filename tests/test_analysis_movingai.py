@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 from _cli import run
 
+from mira.analysis import verdict as V
 from mira.analysis.analyze import analyze, method_labels
 from mira.campaign.spec import Protocol, RunSpec, par2
 
@@ -34,7 +35,7 @@ def fails(alg: str, profile: str, fam: str, seed: int, ceiling: int) -> bool:
     return alg == "prm-star" and fam == "maze" and seed == 0 and ceiling == 120
 
 
-def records() -> tuple[pd.DataFrame, list[RunSpec]]:
+def records(maps: int = 2) -> tuple[pd.DataFrame, list[RunSpec]]:
     """The synthetic records and their run specs."""
     rows, specs = [], []
     conditions = [("ceiling-120", 120, METHODS), ("ceiling-400", 400, METHODS),
@@ -42,7 +43,7 @@ def records() -> tuple[pd.DataFrame, list[RunSpec]]:
     for cond, ceiling, methods in conditions:
         for alg, profile in methods:
             for fam in FAMILIES:
-                for m in range(2):
+                for m in range(maps):
                     for k in range(2):
                         for s in range(5):
                             bound = None if alg in ("le-hg-prm", "astar") else ceiling
@@ -114,6 +115,47 @@ def test_effects_per_profile_baseline_and_ceiling(result):
     assert pick[(400, "MIRA-PRM", "common-success time (%)", "LE-HG-PRM")] == \
         pytest.approx(50.0)
     assert np.isfinite(e["p_holm"].dropna()).all() and (e["p_holm"].dropna() <= 1).all()
+
+
+def test_effects_over_four_maps_are_not_testable(result):
+    # 4 maps: the exact sign-flip's smallest p is 2/16, so no row can be significant, even
+    # where the CI excludes 0 (the CI-only reading said "favours ...")
+    e = table(result, "movingai_effects")
+    assert e["n_maps"].max() == 4
+    want = [f"not testable with {n} map{'s' * (n != 1)}" if u >= 3 else
+            f"not testable with {u} unit{'s' * (u != 1)}"
+            for u, n in zip(e["n_units"], e["n_maps"], strict=True)]
+    assert list(e["interpretation"]) == want
+    key = e.set_index(["ceiling", "mira", "endpoint", "baseline"])
+    r = key.loc[(120, "MIRA-PRM (anytime)", "seed-averaged success (pp)", "PRM")]
+    assert (r["n_units"], r["n_maps"]) == (8, 4)
+    assert r["ci_low"] > 0 and r["p_raw"] == pytest.approx(2 / 16)
+    assert r["interpretation"] == "not testable with 4 maps"
+    notes = {t.name: t for t in result.tables}["movingai_effects"].notes
+    assert V.rule_note("p_holm", V.SIGN_FLIP) in notes
+
+
+def test_effects_name_the_profile_in_the_interpretation(tmp_path):
+    # 2 families x 4 maps x 2 missions: 8 maps, so rows can be significant; the anytime
+    # profile never fails and PRM fails seeds 0-1, so success favours "MIRA-PRM (anytime)"
+    df, _ = records(maps=4)
+    res = analyze("movingai", df, PROTOCOL, tmp_path, seed=3)
+    e = table(res, "movingai_effects").set_index(["ceiling", "mira", "endpoint", "baseline"])
+    r = e.loc[(120, "MIRA-PRM (anytime)", "seed-averaged success (pp)", "PRM")]
+    assert (r["n_units"], r["n_maps"]) == (16, 8)
+    assert r["ci_low"] == pytest.approx(40.0) and r["p_holm"] < 0.05
+    assert r["interpretation"] == "favours MIRA-PRM (anytime)"
+    # the default profile fails every maze run at 120 (maze maps -60 pp, room maps +40 pp):
+    # within-family resamples all give -10 pp, so the CI excludes 0, but the map-level signs
+    # disagree and the sign-flip p is far from 0.05
+    d = e.loc[(120, "MIRA-PRM", "seed-averaged success (pp)", "PRM")]
+    assert d["n_maps"] == 8 and d["ci_high"] == pytest.approx(-10.0)
+    assert d["p_holm"] > 0.5
+    assert d["interpretation"] == "favourable estimate for PRM, not significant"
+    # anytime and LE-HG-PRM both validate every run: 0 pp on 8 maps
+    z = e.loc[(120, "MIRA-PRM (anytime)", "seed-averaged success (pp)", "LE-HG-PRM")]
+    assert z["n_maps"] == 8 and z["ci_low"] <= 0 <= z["ci_high"]
+    assert z["interpretation"] == "no clear difference"
 
 
 def test_figure_and_files(result):

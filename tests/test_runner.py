@@ -333,3 +333,20 @@ def test_dask_without_the_extra_names_it(manifest: Manifest, tmp_path: Path,
     with pytest.raises(InputError, match=r"pip install 'mira\[dask\]'"):
         run_campaign(manifest, tmp_path, backend="dask", progress=False)
     assert read_records(records_dir(tmp_path, EXPERIMENT)).num_rows == 0
+
+
+def test_progress_note_keeps_the_bar() -> None:
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    stream = Tty()
+    bar = Progress("mira run x", 4, stream=stream)
+    bar.update([{"status": "ok"}] * 4)
+    bar.note("mira run: a note")
+    text = stream.getvalue()
+    assert "\rmira run: a note" in text
+    assert text.split("a note")[-1].strip().endswith("errors 0")  # the bar, drawn again
+    quiet = io.StringIO()
+    Progress("mira run x", 4, enabled=False, stream=quiet).note("hidden")
+    assert quiet.getvalue() == ""

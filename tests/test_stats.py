@@ -14,6 +14,7 @@ from statsmodels.stats.multitest import multipletests
 
 from mira.analysis import inference as I
 from mira.analysis import stats as S
+from mira.analysis import verdict as V
 
 # ---------------------------------------------------------------------------------------------
 # Builders
@@ -482,3 +483,76 @@ def test_friedman_and_kendalls_w():
     assert (flat.statistic, flat.p_value, flat.kendall_w) == (0.0, 1.0, 0.0)
     with pytest.raises(ValueError):
         I.friedman_test(np.ones((4, 2)))
+
+
+# ---------------------------------------------------------------------------------------------
+# Verdicts (mira.analysis.verdict): the one rule behind every interpretation column
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("m", range(1, 9))
+def test_smallest_p_is_what_the_exact_sign_flip_and_wilcoxon_reach(m):
+    # the most extreme data (every item favours the same side, distinct magnitudes) give the
+    # smallest attainable two-sided p of both exact tests: 2 / 2^m
+    effects = np.arange(1.0, m + 1.0)
+    assert V.smallest_p(m) == 2 / 2 ** m
+    assert I.sign_flip_test(effects).p_value == pytest.approx(V.smallest_p(m))
+    wil = sps.wilcoxon(effects, method="exact")
+    assert wil.pvalue == pytest.approx(V.smallest_p(m))
+    assert (V.smallest_p(m) < V.ALPHA) == (m >= 6)
+    assert V.smallest_p(0) == 1.0 and V.largest_untestable() == 5
+
+
+# (low, high, p_holm, units, items) -> the reading; "M" is the baseline of each case
+VERDICTS = [
+    # significant: adjusted p below 0.05 and the CI on one side of 0
+    ((1.0, 3.0, 0.01, 12, 6), "favours MIRA-PRM"),
+    ((-3.0, -1.0, 0.0499, 48, 12), "favours PRM"),
+    # the CI excludes 0 but the adjusted p does not reach 0.05 (0.05 itself does not)
+    ((1.0, 3.0, 0.199, 48, 12), "favourable estimate for MIRA-PRM, not significant"),
+    ((-3.0, -1.0, 0.05, 48, 12), "favourable estimate for PRM, not significant"),
+    ((-3.0, -1.0, np.nan, 48, 12), "favourable estimate for PRM, not significant"),
+    # otherwise: the CI covers or touches 0, even with a small p
+    ((-1.0, 3.0, 0.2, 48, 12), "no clear difference"),
+    ((0.0, 3.0, 0.001, 48, 12), "no clear difference"),
+    ((0.0, 0.0, 1.0, 12, 6), "no clear difference"),
+    # not testable by maps: 5 maps cannot reach p < 0.05 (2/32), 6 can (2/64)
+    ((1.0, 3.0, 0.01, 40, 5), "not testable with 5 maps"),
+    ((-3.0, -1.0, 1.0, 8, 4), "not testable with 4 maps"),
+    ((1.0, 3.0, 0.01, 40, 6), "favours MIRA-PRM"),
+    # not testable by units: fewer than 3 units, whatever the CI (one unit: CI [x, x], p = 1)
+    ((-100.0, -100.0, 1.0, 1, 1), "not testable with 1 unit"),
+    ((1.0, 3.0, 0.01, 2, 20), "not testable with 2 units"),
+    ((np.nan, np.nan, np.nan, 0, 0), "not testable with 0 units"),
+    # testable but the CI is undefined
+    ((np.nan, np.nan, 0.01, 12, 6), "not estimable"),
+]
+
+
+@pytest.mark.parametrize(("case", "want"), VERDICTS)
+def test_verdict_rule_every_branch(case, want):
+    low, high, p, units, items = case
+    got = V.verdict(low, high, p, units, items, V.SIGN_FLIP, positive="MIRA-PRM",
+                    negative="PRM")
+    assert got == want
+
+
+def test_verdict_wilcoxon_counts_missions():
+    assert V.verdict(-2.0, -1.0, 0.2, 5, 5, V.WILCOXON, "A", "B", unit="mission") == \
+        "not testable with 5 missions"
+    assert V.verdict(-2.0, -1.0, 0.01, 2, 2, V.WILCOXON, "A", "B", unit="mission") == \
+        "not testable with 2 missions"
+    assert V.verdict(-2.0, -1.0, 0.01, 6, 6, V.WILCOXON, "A", "B", unit="mission") == \
+        "favours B"
+
+
+def test_rule_note_states_the_thresholds():
+    note = V.rule_note("p_holm", V.SIGN_FLIP)
+    assert note.startswith("interpretation: 'favours X' when p_holm (Holm-adjusted) < 0.05")
+    assert "'favourable estimate for X, not significant'" in note
+    assert "'no clear difference' otherwise" in note
+    assert "fewer than 3 units" in note
+    assert "sign-flip test over M maps" in note and "2/2^M, so M <= 5" in note
+    wil = V.rule_note("p_wilcoxon_holm", V.WILCOXON, unit="mission")
+    assert "p_wilcoxon_holm (Holm-adjusted)" in wil and "2/2^n, so n <= 5" in wil
+    assert "fewer than 3 missions" in wil

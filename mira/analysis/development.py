@@ -28,6 +28,7 @@ from matplotlib.ticker import NullFormatter
 from mira.analysis import figures, paper_dev
 from mira.analysis import inference as I
 from mira.analysis import stats as S
+from mira.analysis import verdict as V
 from mira.analysis.exp9 import Settings, check_columns, ordered
 from mira.analysis.tables import Coverage, Table
 from mira.errors import InputError
@@ -69,15 +70,17 @@ MEASURE_NOTES = (
 
 @dataclass(frozen=True)
 class Endpoint:
-    """A paired endpoint: its key, display label, unit column and scale (100 for pp)."""
+    """A paired endpoint: its key, display label, unit column, scale (100 for pp) and which
+    direction is better (it names the method a CI above 0 favours)."""
 
     key: str
     label: str
     column: str
     scale: float = 1.0
+    higher_is_better: bool = False
 
 
-SUCCESS_EP = Endpoint("success", "success (pp)", "success", 100.0)
+SUCCESS_EP = Endpoint("success", "success (pp)", "success", 100.0, higher_is_better=True)
 TIME_EP = Endpoint("time", "time (s)", "time_s")
 RATIO_EP = Endpoint("ratio", "reference ratio", "ratio")
 NODES_EP = Endpoint("nodes_added", "nodes added", "nodes_added")
@@ -220,7 +223,7 @@ def design_notes(prep: Prepared, settings: Settings, conditions: Sequence[str],
 
 PAIR_COLUMNS = ["endpoint", "condition", "baseline", "n", "mira_mean", "baseline_mean", "diff",
                 "relative_pct", "ci_low", "ci_high", "p_wilcoxon", "p_wilcoxon_holm", "p_t",
-                "p_t_holm"]
+                "p_t_holm", "interpretation"]
 
 
 def paired_values(units: pd.DataFrame, ep: Endpoint, baseline: str,
@@ -249,7 +252,7 @@ def paired_row(units: pd.DataFrame, ep: Endpoint, condition: str, baseline: str,
             "baseline_mean": float(np.mean(y)) if len(y) else np.nan,
             "diff": ci.estimate, "relative_pct": relative_pct(x, y), "ci_low": ci.low,
             "ci_high": ci.high, "p_wilcoxon": wil.p_value, "p_wilcoxon_holm": np.nan,
-            "p_t": tt.p_value, "p_t_holm": np.nan}
+            "p_t": tt.p_value, "p_t_holm": np.nan, "interpretation": None}
 
 
 def pairwise(units: pd.DataFrame, endpoints: Sequence[Endpoint], conditions: Sequence[str],
@@ -269,8 +272,21 @@ def pairwise(units: pd.DataFrame, endpoints: Sequence[Endpoint], conditions: Seq
         block = pd.DataFrame(rows, columns=PAIR_COLUMNS)
         block["p_wilcoxon_holm"] = I.holm(block["p_wilcoxon"].to_numpy(float))
         block["p_t_holm"] = I.holm(block["p_t"].to_numpy(float))
+        block["interpretation"] = [interpretation(r, ep, mira) for r in block.itertuples()]
         blocks.append(block)
     return pd.concat(blocks, ignore_index=True) if blocks else pd.DataFrame(columns=PAIR_COLUMNS)
+
+
+def interpretation(row: tuple, ep: Endpoint, mira: str) -> str:
+    """The verdict of one pairwise row (``verdict.verdict``) from its Wilcoxon Holm p and CI.
+
+    ``diff`` is reference - baseline, so a CI above 0 favours the reference when higher is
+    better for the endpoint and the baseline otherwise.
+    """
+    ref, base = paper_dev.label(mira), paper_dev.label(row.baseline)
+    positive, negative = (ref, base) if ep.higher_is_better else (base, ref)
+    return V.verdict(row.ci_low, row.ci_high, row.p_wilcoxon_holm, int(row.n), int(row.n),
+                     V.WILCOXON, positive, negative, unit=V.WILCOXON.item)
 
 
 PAIR_FORMATS = {"mira_mean": ".5g", "baseline_mean": ".5g", "diff": ".5g",
@@ -287,7 +303,8 @@ def pairwise_notes(settings: Settings, reference: str = "MIRA-PRM") -> list[str]
             f"seed {settings.seed}",
             "p_wilcoxon: two-sided Wilcoxon signed-rank (zero_method wilcox; all-zero "
             "differences give 1); p_t: paired t (sensitivity); *_holm: Holm within each "
-            "endpoint across all its baseline x condition contrasts"]
+            "endpoint across all its baseline x condition contrasts",
+            V.rule_note("p_wilcoxon_holm", V.WILCOXON, unit=V.WILCOXON.item)]
 
 
 def pairwise_table(name: str, title: str, frame: pd.DataFrame, endpoints: Sequence[Endpoint],

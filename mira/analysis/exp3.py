@@ -32,7 +32,7 @@ RATIO_ANY_NOTE = ("ratio_any_seed: per-mission mean ratio of the validated seeds
                   "every mission with one (sensitivity: low budgets leave few complete-seed "
                   "missions)")
 DIFF_COLUMNS = ["condition", "baseline", "n", "mira_mean", "baseline_mean", "diff", "ci_low",
-                "ci_high", "p_wilcoxon", "p_wilcoxon_holm", "p_t_holm"]
+                "ci_high", "p_wilcoxon", "p_wilcoxon_holm", "p_t_holm", "interpretation"]
 
 
 def with_ceiling(summary: pd.DataFrame) -> pd.DataFrame:

@@ -23,6 +23,7 @@ import pandas as pd
 from mira.analysis import figures, paper
 from mira.analysis import inference as I
 from mira.analysis import stats as S
+from mira.analysis import verdict as V
 from mira.analysis.tables import Coverage, RecordCounter, Table
 from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 from mira.errors import InputError
@@ -228,17 +229,6 @@ def bootstrap_ci(pairs: pd.DataFrame, kind: str, settings: Settings,
                                settings.seed, roster)
 
 
-def interpretation(low: float, high: float, baseline: str) -> str:
-    """A short reading of the CI: which method it favours, if any."""
-    if not (np.isfinite(low) and np.isfinite(high)):
-        return "not estimable"
-    if low > 0:
-        return f"favours {paper.label(S.MIRA)}"
-    if high < 0:
-        return f"favours {paper.label(baseline)}"
-    return "no clear difference"
-
-
 def contrast_row(endpoint: Endpoint, baseline: str, settings: Settings,
                  roster: Mapping[str, str]) -> dict:
     """One Table 4 row before Holm: effect, CI, raw sign-flip p, units and maps."""
@@ -256,18 +246,21 @@ def contrast_row(endpoint: Endpoint, baseline: str, settings: Settings,
     return row
 
 
-def effects_frame(eps: list[Endpoint], settings: Settings,
-                  roster: Mapping[str, str]) -> pd.DataFrame:
-    """All Table 4 rows, Holm-adjusted within each endpoint across its baselines."""
+def effects_frame(eps: list[Endpoint], settings: Settings, roster: Mapping[str, str],
+                  mira_label: str | None = None) -> pd.DataFrame:
+    """All Table 4 rows, Holm-adjusted within each endpoint across its baselines, with the
+    interpretation of each row (``verdict.verdict``; ``mira_label`` names MIRA-PRM in it)."""
     blocks = []
     for ep in eps:
         block = pd.DataFrame([contrast_row(ep, b, settings, roster) for b in ep.pairs])
         block["p_holm"] = I.holm(block["p_raw"].to_numpy(float))
         blocks.append(block)
     out = pd.concat(blocks, ignore_index=True)
-    labels = {paper.label(b): b for ep in eps for b in ep.pairs}
-    out["interpretation"] = [interpretation(lo, hi, labels[b]) for lo, hi, b
-                             in zip(out["ci_low"], out["ci_high"], out["baseline"], strict=True)]
+    mira = mira_label or paper.label(S.MIRA)
+    out["interpretation"] = [
+        V.verdict(r.ci_low, r.ci_high, r.p_holm, int(r.n_units), int(r.n_maps), V.SIGN_FLIP,
+                  positive=mira, negative=r.baseline)
+        for r in out.itertuples(index=False)]
     return out
 
 
@@ -284,6 +277,7 @@ def table4(effects: pd.DataFrame, settings: Settings, coverage: Coverage,
              f"{settings.resamples} resamples, seed {settings.seed}",
              "p_raw: two-sided map-level sign-flip test (exact over maps with a defined "
              "effect); p_holm: Holm within each endpoint across the baselines",
+             V.rule_note("p_holm", V.SIGN_FLIP),
              _robust_note(robust))
     formats = {"effect": ".2f", "ci_low": ".2f", "ci_high": ".2f", "p_raw": ".4f",
                "p_holm": ".4f"}

@@ -19,6 +19,7 @@ from mira.analysis import development as D
 from mira.analysis import exp9 as E
 from mira.analysis import paper_dev
 from mira.analysis import stats as S
+from mira.analysis import verdict as V
 from mira.analysis.tables import Table
 from mira.errors import InputError
 from mira.records import schema as R
@@ -80,9 +81,7 @@ def effects(records: pd.DataFrame, conds: dict[str, int | None],
                 continue
             robust = S.robust_success(frame, protocol_k=settings.protocol_k)
             eps = E.endpoints(frame, robust)
-            block = E.effects_frame(eps, settings, E.roster_of(frame))
-            block["interpretation"] = block["interpretation"].str.replace(
-                "MIRA-PRM", paper_dev.label(mira), regex=False)
+            block = E.effects_frame(eps, settings, E.roster_of(frame), paper_dev.label(mira))
             blocks.append(block.assign(ceiling=ceiling, mira=paper_dev.label(mira)))
     if not blocks:
         raise InputError("no ceiling condition holds MIRA-PRM and a baseline to contrast")
@@ -138,7 +137,8 @@ def analyze_movingai(records: pd.DataFrame, settings: E.Settings,
                "path length as 100 (mean_b - mean_MIRA) / mean_b; positive favours MIRA-PRM",
                f"95% CI: family-stratified map-cluster bootstrap, {settings.resamples} "
                f"resamples, seed {settings.seed}; p_raw: map-level sign-flip; p_holm: Holm "
-               "within each endpoint across the baselines of one profile and ceiling"),
+               "within each endpoint across the baselines of one profile and ceiling",
+               V.rule_note("p_holm", V.SIGN_FLIP)),
               {"effect": ".2f", "ci_low": ".2f", "ci_high": ".2f", "p_raw": ".4f",
                "p_holm": ".4f"}),
     ]

@@ -1,4 +1,4 @@
-"""`mira list / freeze / validate / run / analyze`: the campaign commands."""
+"""`mira list / freeze / validate / run / analyze / repair`: the campaign commands."""
 
 from __future__ import annotations
 
@@ -43,18 +43,27 @@ def freeze_cmd(experiment: ExpArg, experiments_dir: ExperimentsDirOpt = Path("ex
 
 
 @app.command("validate")
-def validate_cmd(experiment: ExpArg, experiments_dir: ExperimentsDirOpt = Path("experiments"),
-                 manifests_dir: ManifestsDirOpt = Path("manifests"),
-                 results_dir: ResultsDirOpt = Path("results")) -> None:
+def validate_cmd(
+    experiment: ExpArg,
+    deep: Annotated[bool, typer.Option(
+        "--deep", help="Also rebuild every map and mission from its spec and compare the "
+                       "content, re-validate every record's waypoints (not only the ok ones) "
+                       "and recompute every A* reference length.")] = False,
+    experiments_dir: ExperimentsDirOpt = Path("experiments"),
+    manifests_dir: ManifestsDirOpt = Path("manifests"),
+    results_dir: ResultsDirOpt = Path("results"),
+) -> None:
     """Check a frozen manifest (and its results, if any). Exit 0 clean, 1 problems found."""
     from mira.workspace import validate_experiment
 
-    v = validate_experiment(experiment, experiments_dir, manifests_dir, results_dir)
+    v = validate_experiment(experiment, experiments_dir, manifests_dir, results_dir, deep=deep)
     for msg in v.warnings:
         typer.echo(f"warning: {msg}")
     for msg in v.errors:
         typer.echo(f"problem: {msg}")
     scope = "manifest and results" if v.results_checked else "manifest (no results yet)"
+    if deep:
+        scope += " (deep)"
     if v.errors:
         typer.echo(f"{len(v.errors)} problem(s) found in the {scope}")
         raise typer.Exit(1)
@@ -64,7 +73,9 @@ def validate_cmd(experiment: ExpArg, experiments_dir: ExperimentsDirOpt = Path("
 @app.command("run")
 def run_cmd(
     experiment: ExpArg,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Parallel workers.")] = 2,
+    jobs: Annotated[int, typer.Option(
+        "--jobs", "-j", help="Parallel workers (loky: at most the CPUs available and the "
+                             "runs pending).")] = 2,
     backend: Annotated[str, typer.Option(help="loky (this machine) or dask (a cluster).")
                        ] = "loky",
     address: Annotated[str | None, typer.Option(
@@ -81,8 +92,11 @@ def run_cmd(
     manifests_dir: ManifestsDirOpt = Path("manifests"),
     results_dir: ResultsDirOpt = Path("results"),
 ) -> None:
-    """Run an experiment's keys in parallel (resumes: recorded keys are skipped)."""
-    from mira.run.campaign import run_campaign
+    """Run an experiment's keys in parallel (resumes: recorded keys are skipped).
+
+    SIGTERM, like Ctrl-C, writes the records already computed before exiting (code 143)."""
+    from mira.run.campaign import SIGTERM_EXIT_CODE, RunTerminated, run_campaign
+    from mira.run.store import check_results_folder
     from mira.workspace import ensure_manifest
 
     if jobs < 1:
@@ -91,21 +105,33 @@ def run_cmd(
         raise InputError(f"--backend {backend}: choose loky or dask")
     if backend == "dask" and not address:
         raise InputError("--backend dask needs --address tcp://HOST:PORT")
-    if limit is not None and limit < 0:
-        raise InputError(f"--limit {limit}: must not be negative")
+    if limit is not None and limit < 1:
+        raise InputError(f"--limit {limit}: must be at least 1 (leave it out to run every "
+                         "pending key)")
     algs = [a.strip() for a in algorithms.split(",") if a.strip()] if algorithms else None
     if algs:
         from mira.planners.registry import get_spec
 
         for a in algs:
             get_spec(a)
+    check_results_folder(results_dir)  # before freezing: a file there fails fast
     manifest = ensure_manifest(experiment, experiments_dir, manifests_dir)
-    summary = run_campaign(manifest, results_dir, jobs=jobs, backend=backend, address=address,
-                           limit=limit, algorithms=algs, retry_errors=retry_errors,
-                           progress=True, measure_memory=memory)
+    try:
+        summary = run_campaign(manifest, results_dir, jobs=jobs, backend=backend,
+                               address=address, limit=limit, algorithms=algs,
+                               retry_errors=retry_errors, progress=True, measure_memory=memory)
+    except RunTerminated:
+        typer.echo(f"mira run: terminated by SIGTERM; the records computed so far are written, "
+                   f"`mira run {manifest.experiment}` resumes", err=True)
+        raise typer.Exit(SIGTERM_EXIT_CODE) from None
     typer.echo(f"{manifest.experiment}: {summary.ran} runs done, {summary.skipped_done} already "
                f"recorded, {summary.errors} errors, {summary.wall_s:.1f} s -> "
                f"{summary.records_dir}")
+    if summary.worker_deaths:
+        typer.echo(f"{manifest.experiment}: {summary.worker_deaths} worker death(s); "
+                   f"{summary.died} run(s) turned into error records (their worker died again "
+                   f"when rerun alone), {summary.rerun_alone - summary.died} in-flight run(s) "
+                   "rerun alone and recorded normally")
 
 
 @app.command("analyze")
@@ -130,3 +156,22 @@ def analyze_cmd(
                                 resamples=resamples, seed=seed,
                                 allow_incomplete=allow_incomplete)
     typer.echo(result.text())
+
+
+@app.command("repair")
+def repair_cmd(experiment: ExpArg, results_dir: ResultsDirOpt = Path("results")) -> None:
+    """Move unreadable or foreign record part files into results/EXP/quarantine/ (kept, never
+    deleted; readable parts untouched), so `mira run EXP` resumes and reruns their keys."""
+    from mira.workspace import repair_results
+
+    rep = repair_results(experiment, results_dir)
+    for src, dest, why in rep.moved:
+        typer.echo(f"quarantined {src} -> {dest} ({why})")
+    if not rep.moved:
+        typer.echo(f"nothing to repair: {rep.kept} part file(s) in {rep.records_dir} are "
+                   "readable")
+        return
+    opt = "" if results_dir == Path("results") else f" --results-dir {results_dir}"
+    typer.echo(f"moved {len(rep.moved)} part file(s) to {rep.quarantine_dir}/ (kept, nothing "
+               f"deleted); {rep.kept} readable part file(s) untouched; `mira run "
+               f"{Path(experiment).stem}{opt}` reruns their keys")

@@ -1,15 +1,27 @@
-"""Writing and reading record part files, always through the one schema."""
+"""Writing and reading record part files, always through the one schema.
+
+A part file that cannot be used as records (zero bytes, truncated, a corrupted page, or a
+foreign Parquet table named like a part) raises `UnreadablePart` naming the file; nothing
+reads past it silently. Parts are written with page checksums, which every read verifies, so
+a flipped byte in a data page is caught. `quarantine_parts` moves such files aside into
+`results/EXP/quarantine/` (kept, never deleted) so a run can resume; the readable parts are
+not touched.
+"""
 
 from __future__ import annotations
 
 import math
+import re
+import shutil
 from collections.abc import Iterable, Sequence
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from mira.errors import InputError
 from mira.records.schema import FIELDS, PART_GLOB, SCHEMA, finite_or_none
 from mira.util.atomic import write_atomic
 from mira.util.vocab import STATUSES
@@ -48,6 +60,13 @@ def _clean(rec: dict) -> dict:
     return out
 
 
+PART_WRITE_OPTIONS = {"compression": "zstd", "write_page_checksum": True,
+                      "write_statistics": False}
+"""How part files are written: page checksums (verified by every read) and no min/max
+statistics (nothing filters on them, and a corrupted statistic would go unnoticed)."""
+_MAGIC = b"PAR1"
+
+
 def records_table(records: Iterable[dict]) -> pa.Table:
     """Records as a table with exactly SCHEMA (checked, NaN -> null)."""
     return pa.Table.from_pylist([_clean(r) for r in records], schema=SCHEMA)
@@ -56,7 +75,7 @@ def records_table(records: Iterable[dict]) -> pa.Table:
 def write_part(records: Sequence[dict], path: str | Path) -> None:
     """Write records to one Parquet part file atomically (temp file, then rename)."""
     table = records_table(records)
-    write_atomic(path, lambda tmp: pq.write_table(table, tmp, compression="zstd"))
+    write_atomic(path, lambda tmp: pq.write_table(table, tmp, **PART_WRITE_OPTIONS))
 
 
 def part_files(records_dir: str | Path) -> list[Path]:
@@ -76,12 +95,179 @@ def _conform(table: pa.Table, schema: pa.Schema) -> pa.Table:
     return pa.Table.from_arrays(cols, schema=schema)
 
 
+class UnreadablePart(InputError):
+    """A part file that cannot be used as records; the message names the file and the way out."""
+
+    def __init__(self, path: Path, reason: str) -> None:
+        self.path, self.reason = Path(path), reason
+        super().__init__(f"{self.path}: unreadable record part ({reason}); {repair_hint(path)}")
+
+
+_READ_ERRORS = (OSError, pa.ArrowException, ValueError, KeyError, TypeError, IndexError)
+_CORE = ("run_key", "status")
+"""Columns every record part has ever had (an older part may lack later ones: read as null)."""
+
+
+def _short(exc: BaseException, limit: int = 160) -> str:
+    """An exception as one short line (pyarrow messages may span lines)."""
+    text = re.sub(r"\s+", " ", str(exc)).strip() or type(exc).__name__
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _foreign(names: Sequence[str]) -> str | None:
+    """Why a table with these columns is not a record part (None when it may be one)."""
+    unknown = [n for n in names if n not in FIELDS]
+    missing = [n for n in _CORE if n not in names]
+    dupes = sorted({n for n in names if list(names).count(n) > 1})
+    if not (unknown or missing or dupes):
+        return None
+    parts = [f"{what}: {', '.join(cols[:5])}{' ...' if len(cols) > 5 else ''}"
+             for what, cols in (("missing record columns", missing),
+                                ("columns not in the record schema", unknown),
+                                ("duplicated columns", dupes)) if cols]
+    return "a foreign table, not run records: " + "; ".join(parts)
+
+
 def read_part(path: str | Path, columns: Sequence[str] | None = None) -> pa.Table:
-    """One part file conformed to SCHEMA (or to the selected columns of it)."""
+    """One part file conformed to SCHEMA (or to the selected columns of it).
+
+    UnreadablePart when the file is not a readable Parquet file (checksums verified, every
+    selected value decoded) or is a foreign table (columns outside the record schema, no
+    run_key or status column, a type that does not cast, nulls in a non-nullable column).
+    Columns an older part lacks are read as null.
+    """
+    path = Path(path)
     schema = _select(columns)
-    present = set(pq.read_schema(path).names)
-    table = pq.read_table(path, columns=[n for n in schema.names if n in present])
-    return _conform(table, schema)
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(_MAGIC))
+        if head != _MAGIC:
+            raise ValueError("empty file" if not head else "no Parquet magic bytes at the start")
+        present = pq.read_schema(path).names
+    except _READ_ERRORS as exc:
+        raise UnreadablePart(path, f"not a readable Parquet file: {_short(exc)}") from exc
+    foreign = _foreign(present)
+    if foreign:
+        raise UnreadablePart(path, foreign)
+    try:
+        table = pq.read_table(path, columns=[n for n in schema.names if n in present],
+                              page_checksum_verification=True)
+        table.validate(full=True)
+        table = _conform(table, schema)
+    except _READ_ERRORS as exc:
+        raise UnreadablePart(path, f"not a readable Parquet file: {_short(exc)}") from exc
+    nulls = [f.name for f in schema if not f.nullable and f.name in present
+             and table.column(f.name).null_count]
+    if nulls:
+        raise UnreadablePart(path, "a foreign table, not run records: nulls in required "
+                                   f"column(s) {', '.join(nulls[:5])}")
+    return table
+
+
+def part_columns(path: str | Path) -> list[str]:
+    """The columns a part file holds (an older part may lack some of SCHEMA's)."""
+    return pq.read_schema(path).names
+
+
+def part_problem(path: str | Path) -> str | None:
+    """Why a part file cannot be used as records (every column read), None when it can."""
+    try:
+        read_part(path)
+    except UnreadablePart as exc:
+        return exc.reason
+    return None
+
+
+def bad_parts(records_dir: str | Path) -> list[tuple[Path, str]]:
+    """(path, reason) of every part file in `records_dir` that cannot be used as records."""
+    out = []
+    for path in part_files(records_dir):
+        reason = part_problem(path)
+        if reason is not None:
+            out.append((path, reason))
+    return out
+
+
+QUARANTINE_DIR = "quarantine"
+"""Beside `records/`: where `quarantine_parts` (`mira repair`) moves unusable part files."""
+QUARANTINE_LOG = "quarantine.log"
+
+
+def quarantine_dir(records_dir: str | Path) -> Path:
+    """`results/EXP/quarantine` for `results/EXP/records`."""
+    return Path(records_dir).parent / QUARANTINE_DIR
+
+
+def repair_hint(part_or_records: str | Path) -> str:
+    """The way out, for messages: the `mira repair` command of the part's experiment."""
+    p = Path(part_or_records)
+    records = p if p.name == "records" else p.parent
+    if records.name != "records":  # not a results/EXP/records folder
+        return f"move the file out of {records} (keep it) and write its records again"
+    results, experiment = records.parent.parent, records.parent.name
+    opt = "" if results == Path("results") else f" --results-dir {results}"
+    return (f"run `mira repair {experiment}{opt}` to move unreadable parts to "
+            f"{quarantine_dir(records)}/ (kept, nothing deleted), then `mira run "
+            f"{experiment}{opt}` reruns their keys")
+
+
+def results_layout_problem(results_dir: str | Path, experiment: str) -> str | None:
+    """A message when the results folder, `<exp>/` or `<exp>/records` exists but is not a
+    directory (None when each is a directory or absent)."""
+    results = Path(results_dir)
+    for p in (results, results / experiment, results / experiment / "records"):
+        if p.exists() and not p.is_dir():
+            what = "results folder" if p == results else f"results of {experiment}"
+            return f"{p}: the {what} is a file, not a folder"
+        if not p.exists():
+            return None
+    return None
+
+
+def require_usable_results(results_dir: str | Path, experiment: str) -> None:
+    """InputError, naming the file and the way out, when an experiment's results cannot be
+    read: a results path that is a file, or part files that are unreadable or foreign."""
+    problem = results_layout_problem(results_dir, experiment)
+    if problem:
+        raise InputError(problem)
+    records = Path(results_dir) / experiment / "records"
+    bad = bad_parts(records)
+    if not bad:
+        return
+    shown = "; ".join(f"{p} ({reason})" for p, reason in bad[:3])
+    more = f" (+{len(bad) - 3} more)" if len(bad) > 3 else ""
+    raise InputError(f"{len(bad)} record part file(s) cannot be read: {shown}{more}; "
+                     f"{repair_hint(records)}")
+
+
+def _free_name(directory: Path, name: str) -> Path:
+    """`directory/name`, or `stem.N.suffix` with the first N that does not exist yet."""
+    dest = directory / name
+    n = 1
+    while dest.exists() or dest.is_symlink():
+        stem, dot, suffix = name.partition(".")
+        dest = directory / f"{stem}.{n}{dot}{suffix}"
+        n += 1
+    return dest
+
+
+def quarantine_parts(records_dir: str | Path) -> list[tuple[Path, Path, str]]:
+    """Move every unusable part file of `records_dir` into `quarantine_dir` (never over an
+    existing file; a line per file in its `quarantine.log`); (from, to, reason) per move.
+
+    Readable parts are not touched. Call under the experiment's run lock.
+    """
+    moved = []
+    qdir = quarantine_dir(records_dir)
+    for path, reason in bad_parts(records_dir):
+        qdir.mkdir(parents=True, exist_ok=True)
+        dest = _free_name(qdir, path.name)
+        shutil.move(str(path), str(dest))
+        stamp = datetime.now(UTC).isoformat(timespec="seconds")
+        with open(qdir / QUARANTINE_LOG, "a", encoding="utf-8") as log:
+            log.write(f"{stamp}\t{path}\t{dest.name}\t{reason}\n")
+        moved.append((path, dest, reason))
+    return moved
 
 
 def _select(columns: Sequence[str] | None) -> pa.Schema:

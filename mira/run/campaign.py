@@ -2,45 +2,77 @@
 
 Records land in the part store (`mira.run.store`), under its lock.
 
+Before anything runs, every precondition is checked and a failed one is an InputError naming
+the path (exit 2): the results and records folders are folders and writable, their disk has
+room for a part file, and the run lock can be taken.
+
 Resume: keys already recorded are skipped. Retry (`retry_errors`): before rerunning, the
 `error` rows of the keys about to rerun are removed from their part files (each rewrite
 atomic); the new rows go into new parts. At no moment does a key exist twice: a crash after
 the removal leaves those keys missing, and the next resume runs them like any other.
 
-Fan-out: joblib `Parallel(return_as="generator_unordered")` over guided chunks of runs (each
-task carries only its maps and missions); records are written in parts of `batch_size` as
-chunks arrive. Ctrl-C or a dead worker: what already arrived is flushed, only the chunks in
-flight are lost (they rerun on resume). A SIGKILL of the runner loses the unwritten buffer;
-a temp file it leaves is removed by the next run.
+Fan-out: joblib `Parallel(return_as="generator_unordered", batch_size=1)` over tasks of one
+run each (`mira.run.tasks`), so a record reaches the runner as soon as it is computed; the
+part store writes it within about 4 s (`mira.run.store.PartWriter`). Workers: at most the
+CPUs available and the runs pending (`mira.run.backends`).
+
+Interrupts: Ctrl-C (KeyboardInterrupt) and SIGTERM (`RunTerminated`, a KeyboardInterrupt the
+CLI turns into exit code 143) flush what already arrived; only runs in flight are lost (they
+rerun on resume). A SIGKILL of the runner loses the unwritten buffer (under 5 s, under 50
+records); its workers notice their parent is gone and exit; a temp file it leaves is removed
+by the next run.
+
+A worker that dies (a crash, the OOM killer, a kill): the pool is restarted and the runs
+that were not handed out go on; the runs that were in flight are rerun at the end, one at a
+time, each alone in a worker: a run whose worker dies again becomes an `error` record
+(failure_reason names the worker death), the others get their normal records.
 """
 
 from __future__ import annotations
 
 import contextlib
+import re
+import signal
+import threading
 import time
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from mira.campaign.spec import RunSpec
 from mira.errors import InputError
 from mira.planners.base import STATUS_ERROR
-from mira.records.schema import records_dir
-from mira.run.backends import parallel_backend
+from mira.records.io import require_usable_results
+from mira.run.backends import Pool, parallel_backend
+from mira.run.one import failed_record
 from mira.run.progress import Progress
 from mira.run.store import (
     BATCH_SIZE,
     PartWriter,
     drop_rows,
     exclusive,
+    lock_path,
+    prepare_records_dir,
     remove_stale_temps,
     scan_keys,
 )
-from mira.run.tasks import make_tasks, run_task
+from mira.run.tasks import TaskFactory, run_task
 
 if TYPE_CHECKING:
     from mira.campaign.manifest import Manifest
+
+SIGTERM_EXIT_CODE = 143
+"""128 + SIGTERM: the CLI's exit code after a SIGTERM."""
+MAX_DEATHS_BEFORE_ANY_RECORD = 5
+"""Worker deaths before any worker returned a record, after which the runner gives up (the
+workers cannot run at all: a broken environment, not a crashing run key)."""
+
+
+class RunTerminated(KeyboardInterrupt):
+    """SIGTERM arrived while a campaign was running (handled like Ctrl-C: what arrived is
+    flushed first). The CLI exits with SIGTERM_EXIT_CODE."""
 
 
 @dataclass
@@ -60,6 +92,16 @@ class RunSummary:
     """Error records removed so their keys could rerun."""
     parts_written: int = 0
     records_dir: Path | None = field(default=None)
+    workers: int = 0
+    """Workers used (after the caps)."""
+    worker_deaths: int = 0
+    """Worker processes that died (each restarted the pool)."""
+    rerun_alone: int = 0
+    """Runs in flight at a worker death, rerun one at a time."""
+    died: int = 0
+    """Of those, runs whose worker died again: recorded as `error`."""
+    notes: list[str] = field(default_factory=list)
+    """The one-line notes printed while running (caps, worker deaths)."""
 
 
 def _as_manifest(manifest: Manifest | str | Path) -> Manifest:
@@ -99,27 +141,174 @@ def _pending(selected: list[RunSpec], on_disk: dict, retry_errors: bool,
     return todo, {r.run_key for r in todo if r.run_key in on_disk}
 
 
+@contextlib.contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """Inside the block, SIGTERM raises RunTerminated (once; a repeated SIGTERM while the
+    runner is flushing is ignored). Only in the main thread; elsewhere a no-op."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    fired = False
+
+    def handler(signum: int, frame: Any) -> None:
+        nonlocal fired
+        if fired:
+            return
+        fired = True
+        raise RunTerminated("terminated by SIGTERM")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def worker_death(exc: BaseException) -> str | None:
+    """How a worker died, when `exc` is a pool's report of a dead worker (else None)."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    if type(exc).__name__ == "KilledWorker":  # distributed: the task's workers kept dying
+        return "Dask worker killed while running it (KilledWorker)"
+    if not isinstance(exc, BrokenProcessPool):
+        return None
+    codes = re.search(r"exit codes of the workers are (\{[^}]*\})", str(exc))
+    return f"worker process died, exit codes {codes.group(1)}" if codes else \
+        f"worker process died ({type(exc).__name__})"
+
+
+class _Round:
+    """The tasks of one pool pass, handed out lazily (joblib pulls them as workers free up);
+    remembers which runs were handed out and which came back."""
+
+    def __init__(self, factory: TaskFactory, runs: Sequence[RunSpec], chunk: int) -> None:
+        self.factory, self.runs, self.chunk = factory, list(runs), max(1, chunk)
+        self.next = 0
+        self.handed: dict[str, RunSpec] = {}
+        self.returned: set[str] = set()
+        self.closed = False
+        self._lock = threading.Lock()
+
+    def __iter__(self) -> Iterator[Any]:
+        from joblib import delayed
+
+        while True:
+            with self._lock:
+                if self.closed or self.next >= len(self.runs):
+                    return
+                chunk = self.runs[self.next:self.next + self.chunk]
+                self.next += len(chunk)
+                self.handed.update((r.run_key, r) for r in chunk)
+            yield delayed(run_task)(self.factory.task(chunk))
+
+    def settle(self, records: Sequence[dict]) -> None:
+        self.returned.update(r["run_key"] for r in records)
+
+    def unfinished(self) -> tuple[list[RunSpec], list[RunSpec]]:
+        """(handed out but not returned, never handed out); stops handing out."""
+        with self._lock:
+            self.closed = True
+            lost = [r for k, r in self.handed.items() if k not in self.returned]
+            return lost, self.runs[self.next:]
+
+
+@dataclass
+class _Stream:
+    errors: int = 0
+    deaths: int = 0
+    rerun_alone: int = 0
+    died: int = 0
+    workers: int = 0
+
+
+def _parallel(pool: Pool) -> Any:
+    from joblib import Parallel
+
+    return Parallel(n_jobs=pool.n_jobs, return_as="generator_unordered", batch_size=1)
+
+
+def _consume(results: Any, on_records: Any) -> None:
+    """Hand each task's records to `on_records`; always close the generator (which stops
+    the pool's outstanding work) without joblib's early-exit warning."""
+    try:
+        for records in results:
+            on_records(records)
+    finally:
+        with warnings.catch_warnings(), contextlib.suppress(Exception):
+            warnings.simplefilter("ignore")
+            results.close()
+
+
 def _stream(manifest: Manifest, todo: list[RunSpec], *, jobs: int, backend: str,
             address: str | None, chunk_size: int | None, measure_memory: bool,
-            sink: PartWriter, bar: Progress) -> int:
-    """Execute `todo` in parallel, writing records as they arrive; returns the error count."""
-    from joblib import Parallel, delayed
+            sink: PartWriter, bar: Progress, notes: list[str]) -> _Stream:
+    """Execute `todo` in parallel, writing records as they arrive."""
+    out = _Stream()
+    factory = TaskFactory(manifest, measure_memory)
 
-    errors = 0
-    with parallel_backend(backend, address, jobs) as (n_jobs, workers):
-        tasks = make_tasks(manifest, todo, workers, chunk_size, measure_memory)
-        results = Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
-            delayed(run_task)(t) for t in tasks)
-        try:
-            for records in results:
-                sink.add(records)
-                bar.update(records)
-                errors += sum(r["status"] == STATUS_ERROR for r in records)
-        finally:
-            sink.flush()
-            with contextlib.suppress(Exception):
-                results.close()
-    return errors
+    def note(text: str) -> None:
+        notes.append(text)
+        bar.note(text)
+
+    def take(records: list[dict]) -> None:
+        sink.add(records)
+        bar.update(records)
+        out.errors += sum(r["status"] == STATUS_ERROR for r in records)
+
+    with parallel_backend(backend, address, jobs, len(todo)) as pool:
+        out.workers = pool.workers
+        if pool.note:
+            note(pool.note)
+        pending = sorted(todo, key=lambda r: (r.map_id, r.mission_id))
+        suspects: list[RunSpec] = []
+        returned_any = False
+        while pending:
+            rnd = _Round(factory, pending, chunk_size or 1)
+
+            def settle(records: list[dict], rnd: _Round = rnd) -> None:
+                rnd.settle(records)
+                take(records)
+
+            try:
+                _consume(_parallel(pool)(rnd), settle)
+                pending = []
+            except Exception as exc:
+                how = worker_death(exc)
+                if how is None:
+                    raise
+                out.deaths += 1
+                lost, pending = rnd.unfinished()
+                suspects += lost
+                returned_any = returned_any or bool(rnd.returned)
+                note(f"mira run: a {how}; {len(lost)} run(s) in flight will be rerun alone "
+                     "at the end, the other runs go on")
+                if not returned_any and out.deaths >= MAX_DEATHS_BEFORE_ANY_RECORD:
+                    raise InputError(
+                        f"workers died {out.deaths} times before any returned a record "
+                        f"(last: {how}); {len(pending) + len(suspects)} run(s) not run: "
+                        "check the workers' environment, then `mira run` resumes") from None
+        for run in suspects:
+            out.rerun_alone += 1
+            records, died = _alone(factory, pool, run)
+            out.died += died
+            take(records)
+    return out
+
+
+def _alone(factory: TaskFactory, pool: Pool, run: RunSpec) -> tuple[list[dict], bool]:
+    """The record of `run` run alone in a worker, or (its worker died again) an `error`
+    record naming the death; and whether it died."""
+    got: list[dict] = []
+    try:
+        _consume(_parallel(pool)(_Round(factory, [run], 1)), got.extend)
+    except Exception as exc:
+        how = worker_death(exc)
+        if how is None:
+            raise
+        reason = (f"worker died while running this key: {how}; it died again when the key "
+                  "was rerun alone")
+        return [failed_record(factory.manifest, run, reason)], True
+    return got, False
 
 
 def run_campaign(manifest: Manifest | str | Path, results_dir: str | Path, *, jobs: int = 2,
@@ -127,27 +316,42 @@ def run_campaign(manifest: Manifest | str | Path, results_dir: str | Path, *, jo
                  algorithms: Sequence[str] | None = None, retry_errors: bool = False,
                  progress: bool = True, batch_size: int = BATCH_SIZE,
                  chunk_size: int | None = None, measure_memory: bool = True) -> RunSummary:
-    """Run every not-yet-recorded key of a manifest in parallel, resuming what is on disk."""
+    """Run every not-yet-recorded key of a manifest in parallel, resuming what is on disk.
+
+    `jobs`: workers (negative: every CPU), capped at the CPUs available and the runs pending
+    (a Dask cluster: at the runs pending). `chunk_size`: runs per task (default 1)."""
     t0 = time.perf_counter()
     manifest = _as_manifest(manifest)
+    require_usable_results(results_dir, manifest.experiment)  # names bad parts, `mira repair`
+    if jobs == 0:
+        raise InputError("--jobs 0: must be at least 1")
     selected = select_runs(manifest, algorithms)
-    out_dir = records_dir(results_dir, manifest.experiment)
-    with exclusive(out_dir.parent / ".run.lock"):
+    out_dir = prepare_records_dir(results_dir, manifest.experiment)
+    notes: list[str] = []
+    with exclusive(lock_path(results_dir, manifest.experiment)):
         remove_stale_temps(out_dir)
         on_disk = scan_keys(out_dir)
         todo, supersede = _pending(selected, on_disk, retry_errors, limit)
         retried = drop_rows(out_dir, supersede, on_disk) if supersede else 0
         sink = PartWriter(out_dir, batch_size)
         bar = Progress(f"mira run {manifest.experiment}", len(todo), progress)
-        errors = 0
-        try:
-            if todo:
-                errors = _stream(manifest, todo, jobs=jobs, backend=backend, address=address,
-                                 chunk_size=chunk_size, measure_memory=measure_memory,
-                                 sink=sink, bar=bar)
-        finally:
-            bar.close()
+        stream = _Stream()
+        with sigterm_as_interrupt():
+            try:
+                if todo:
+                    sink.start()
+                    stream = _stream(manifest, todo, jobs=jobs, backend=backend,
+                                     address=address, chunk_size=chunk_size,
+                                     measure_memory=measure_memory, sink=sink, bar=bar,
+                                     notes=notes)
+            finally:
+                try:
+                    sink.close()
+                finally:
+                    bar.close()
     skipped = sum(1 for r in selected if r.run_key in on_disk and r.run_key not in supersede)
-    return RunSummary(planned=len(selected), skipped_done=skipped, ran=len(todo), errors=errors,
-                      wall_s=time.perf_counter() - t0, retried=retried,
-                      parts_written=sink.parts_written, records_dir=out_dir)
+    return RunSummary(planned=len(selected), skipped_done=skipped, ran=len(todo),
+                      errors=stream.errors, wall_s=time.perf_counter() - t0, retried=retried,
+                      parts_written=sink.parts_written, records_dir=out_dir,
+                      workers=stream.workers, worker_deaths=stream.deaths,
+                      rerun_alone=stream.rerun_alone, died=stream.died, notes=notes)

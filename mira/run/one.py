@@ -1,5 +1,6 @@
 """One run key: its inputs from the manifest, `run_one` (the timed evaluation and its record),
-and the separate, untimed memory pass.
+`failed_record` (the `error` record of a run that could not finish), and the separate,
+untimed memory pass.
 
 Timing: each process runs one key at a time (a process-wide lock, so dask worker threads
 cannot overlap), after `warm_up()`. Peak memory comes from a second, untimed planning pass of
@@ -130,6 +131,20 @@ def _message(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+def failed_record(manifest: Any, run: RunSpec, reason: str, provenance_fields: dict | None = None
+                  ) -> dict:
+    """The `error` record of a run that could not finish (`reason` is its failure_reason):
+    a planner exception, or a worker process that died while running it (the record is then
+    made by the runner, with the runner's provenance and no worker pid)."""
+    proto: Protocol = manifest.protocol
+    if provenance_fields is None:
+        provenance_fields = provenance()
+        provenance_fields.update(started_at=utc_now(), worker_pid=None)
+    return error_record(run, run_info(manifest, run), reason,
+                        node_ceiling=recorded_ceiling(run), deadline_s=proto.deadline_s,
+                        par_factor=proto.par_factor, provenance=provenance_fields)
+
+
 def run_one(manifest: Manifest, run: RunSpec, measure_memory: bool = False) -> dict:
     """Evaluate one run key and return its record; an exception becomes an `error` record."""
     with _RUN_LOCK:
@@ -146,9 +161,7 @@ def run_one(manifest: Manifest, run: RunSpec, measure_memory: bool = False) -> d
                 par_factor=proto.par_factor, profile=run.profile,
                 overrides=run.overrides_dict(), updates=updates)
         except Exception as exc:  # noqa: BLE001 - a broken run must not end the campaign
-            return error_record(run, info, _message(exc), node_ceiling=recorded_ceiling(run),
-                                deadline_s=proto.deadline_s, par_factor=proto.par_factor,
-                                provenance=prov)
+            return failed_record(manifest, run, _message(exc), prov)
         peak = None
         if measure_memory:
             with contextlib.suppress(Exception):

@@ -1,4 +1,5 @@
-"""Progress of a campaign on stderr: a bar with rate, ETA and error count."""
+"""Progress of a campaign on stderr: a bar with rate, ETA and error count, and the runner's
+one-line notes (a capped worker count, a dead worker) printed without breaking the bar."""
 
 from __future__ import annotations
 
@@ -30,8 +31,10 @@ class Progress:
         """`total` runs to go; nothing is printed when disabled."""
         self.stream = stream or sys.stderr
         self.label, self.total, self.enabled = label, total, enabled and total > 0
+        self.quiet = not enabled
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.done = self.errors = 0
+        self.drawn = ""
         self.t0 = self.last = time.monotonic()
 
     def _line(self) -> str:
@@ -51,13 +54,24 @@ class Progress:
             return
         now = time.monotonic()
         if self.tty and (now - self.last >= 0.1 or self.done == self.total):
-            self.stream.write("\r" + self._line())
+            self.drawn = self._line()
+            self.stream.write("\r" + self.drawn)
             self.stream.flush()
             self.last = now
         elif not self.tty and now - self.last >= PROGRESS_INTERVAL_S:
             self.stream.write(self._line() + "\n")
             self.stream.flush()
             self.last = now
+
+    def note(self, text: str) -> None:
+        """Print one line (unless progress output is off); on a TTY above the redrawn bar."""
+        if self.quiet:
+            return
+        if self.tty and self.drawn:
+            self.stream.write("\r" + text.ljust(len(self.drawn)) + "\n\r" + self.drawn)
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
 
     def close(self) -> None:
         """End the bar (TTY) or print the final line."""

@@ -19,12 +19,14 @@ freezing the same design twice gives byte-identical files. Every file is written
 Modules: `schema` (versions, file names, problem kinds, Arrow schemas, the public types),
 `encode` (tables, Parquet bytes, manifest.yaml text, hashes), `read` (reading, verifying and
 decoding a directory), `checks` (the content checks), `load` (`load_manifest`,
-`check_manifest`), `freeze` and `export` (`export_maps`). This package re-exports their public
-names.
+`check_manifest`), `freeze`, `deep` (`deep_problems`: every map and mission rebuilt from its
+spec and compared, for `mira validate --deep`) and `export` (`export_maps`). This package
+re-exports their public names.
 
 Imports `mira.grid`, `mira.util`, `mira.errors` and `mira.campaign.spec` only.
 """
 
+from mira.campaign.manifest.deep import deep_problems
 from mira.campaign.manifest.export import export_maps
 from mira.campaign.manifest.freezing import freeze
 from mira.campaign.manifest.load import check_manifest, load_manifest
@@ -54,6 +56,7 @@ from mira.campaign.manifest.schema import (
     POSE_COUNT,
     POSE_OBSTACLE,
     POSE_UNREACHABLE,
+    REGENERATED,
     RUN_FIELDS,
     RUN_KEY,
     RUNS_FILE,
@@ -77,8 +80,8 @@ __all__ = [
     "GENERATOR", "GENERATOR_VERSION", "GRID_DIGEST", "HASH_MISMATCH", "MALFORMED",
     "MANIFEST_FILE", "MAPS_FILE", "MAPS_SCHEMA", "MISSING_FILE", "MISSIONS_FILE",
     "MISSIONS_SCHEMA", "NOT_FROZEN", "NULLABLE", "POSE_BOUNDS", "POSE_CLOSURE", "POSE_COUNT",
-    "POSE_OBSTACLE", "POSE_UNREACHABLE", "RUN_FIELDS", "RUN_KEY", "RUNS_FILE", "RUNS_SCHEMA",
-    "SCHEMA", "SCHEMAS", "SEEDS", "SELF_HASH_KEY", "TABLE_FILES", "UNIT_FIELDS", "UNKNOWN_REF",
-    "WARNING", "FrozenMap", "FrozenMission", "Manifest", "Problem", "check_manifest",
-    "export_maps", "freeze", "load_manifest",
+    "POSE_OBSTACLE", "POSE_UNREACHABLE", "REGENERATED", "RUN_FIELDS", "RUN_KEY", "RUNS_FILE",
+    "RUNS_SCHEMA", "SCHEMA", "SCHEMAS", "SEEDS", "SELF_HASH_KEY", "TABLE_FILES", "UNIT_FIELDS",
+    "UNKNOWN_REF", "WARNING", "FrozenMap", "FrozenMission", "Manifest", "Problem", "check_manifest",
+    "deep_problems", "export_maps", "freeze", "load_manifest",
 ]

@@ -50,6 +50,8 @@ POSE_CLOSURE = "pose-on-closure"
 POSE_UNREACHABLE = "pose-unreachable"
 SEEDS = "seeds-per-unit"
 GENERATOR = "generator-version"
+REGENERATED = "regenerated-mismatch"
+"""`mira validate --deep`: a frozen map or mission differs from the one rebuilt from its spec."""
 
 MAPS_SCHEMA = pa.schema([
     ("map_id", pa.string()), ("family", pa.string()), ("seed", pa.int64()),
