@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from mira.campaign.definition import experiment_path
 from mira.campaign.expand import load_design
@@ -103,8 +104,9 @@ def validate_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR
 def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
                        manifests_dir: Path = MANIFESTS_DIR, results_dir: Path = RESULTS_DIR, *,
                        resamples: int | None = None, seed: int = 0,
-                       allow_incomplete: bool = False):
-    """Analyse the records of a frozen experiment into results/<exp>/{tables,figures}.
+                       allow_incomplete: bool = False, report: Path | None = None):
+    """Analyse the records of a frozen experiment into results/<exp>/{tables,figures}, then
+    write its HTML report (`report`, default results/<exp>/report.html; see `write_report`).
 
     Refuses (InputError) when a part file is unreadable or foreign (naming it and
     `mira repair`), or when `mira validate` would report problems, unless `allow_incomplete`,
@@ -117,7 +119,8 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     from mira.records.schema import records_dir
 
     path = experiment_path(experiment, experiments_dir)
-    kind = load_definition(str(path), experiments_dir).analysis or path.stem
+    definition = load_definition(str(path), experiments_dir)
+    kind = definition.analysis or path.stem
     directory = manifest_dir(path.stem, manifests_dir)
     manifest = load_manifest(directory)
     require_usable_results(Path(results_dir), manifest.experiment)
@@ -130,9 +133,65 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     if blocking:
         raise InputError(f"{manifest.experiment}: `mira validate` finds {len(blocking)} "
                          f"problem(s), e.g. {blocking[0]}")
-    return analyze(kind, read_frame(rdir), manifest.protocol,
-                   Path(results_dir) / manifest.experiment, resamples=resamples, seed=seed,
-                   allow_incomplete=allow_incomplete, expected_keys=manifest.runs)
+    records = read_frame(rdir)
+    result = analyze(kind, records, manifest.protocol,
+                     Path(results_dir) / manifest.experiment, resamples=resamples, seed=seed,
+                     allow_incomplete=allow_incomplete, expected_keys=manifest.runs)
+    out = Path(report) if report is not None else result.out_dir / REPORT_FILE
+    write_report(out, result, v, records, experiment=manifest.experiment,
+                 title=definition.title, factor=definition.factor, manifest_dir=directory)
+    return ReportedAnalysis(result, out)
+
+
+REPORT_FILE = "report.html"
+"""The report's name in results/<exp>/ (`mira analyze` and `mira report` write it)."""
+
+
+@dataclass(frozen=True)
+class ReportedAnalysis:
+    """An analysis result (`mira.analysis.analyze.AnalysisResult`, whose attributes it
+    passes through) and the HTML report written from it."""
+
+    result: Any
+    report: Path
+
+    def __getattr__(self, name: str) -> Any:
+        """The analysis result's attribute (tables, figures, records_used, ...)."""
+        if name == "result":
+            raise AttributeError(name)
+        return getattr(self.result, name)
+
+    def text(self) -> str:
+        """The tables, the figure paths and the report path."""
+        return self.result.text() + f"report: {self.report}\n"
+
+
+def manifest_hash(directory: Path) -> str:
+    """The `manifest_sha256` line of a frozen manifest.yaml ("" when it has none)."""
+    for line in (Path(directory) / MANIFEST_FILE).read_text(encoding="utf-8").splitlines():
+        key, sep, value = line.partition(":")
+        if sep and key.strip() == "manifest_sha256":
+            return value.strip().strip("'\"")
+    return ""
+
+
+def write_report(out: Path, result: Any, validation: Validation, records: Any, *,
+                 experiment: str, title: str, factor: str, manifest_dir: Path) -> Path:
+    """Write the self-contained HTML report of an analysis result (atomically); its path."""
+    from mira.report import ReportInputs, render_report
+    from mira.util.atomic import write_text_atomic
+
+    inputs = ReportInputs(
+        experiment=experiment, title=title, factor=factor, tables=result.tables,
+        figures=result.figures, records_used=result.records_used,
+        records_expected=result.records_expected, records_missing=result.records_missing,
+        manifest_sha256=manifest_hash(manifest_dir),
+        validation_errors=tuple(validation.errors),
+        validation_warnings=tuple(validation.warnings),
+        results_checked=validation.results_checked, records=records,
+        analysis=result.experiment)
+    write_text_atomic(out, render_report(inputs))
+    return out
 
 
 @dataclass

@@ -445,3 +445,12 @@ def test_negative_clearance_is_refused(tmp_path):
     doc = _variant(missions={"patterns": ["random"], "n_targets": [4], "per_map": 2,
                              "clearance": -5})
     _fails(_write(tmp_path, doc), "missions.clearance", ">= 0")
+
+
+def test_list_shows_a_definition_it_cannot_expand_without_hiding_the_others(tmp_path):
+    (tmp_path / "ok.yaml").write_text(yaml.safe_dump(BASE, sort_keys=False))
+    doc = _variant(maps={"files": [{"path": "no-such-map.map", "family": "x"}]})
+    (tmp_path / "needs-map.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+    rows = {r.name: r for r in list_experiments(tmp_path)}
+    assert rows["ok"].run_keys and not rows["ok"].problem
+    assert rows["needs-map"].run_keys is None and "no-such-map.map" in rows["needs-map"].problem

@@ -97,7 +97,10 @@ def test_records_complete_and_checked(manifest: Manifest, results_j1: Path) -> N
     assert set(table.column("algorithm").to_pylist()) == set(ALGORITHMS)
     ceilings = {r["algorithm"]: r["node_ceiling"] for r in table.to_pylist()}
     assert ceilings == {"astar": None, "prm": 60, "mira-prm": 60}  # A* is ceiling-exempt
-    assert all(m is not None and m > 0 for m in table.column("peak_mem_mb").to_pylist())
+    assert all(m is not None and m >= 0 for m in table.column("peak_mem_mb").to_pylist())
+    diagnostics = table.column("diagnostics").to_pylist()
+    methods = {json.loads(d).get("peak_mem_method") for d in diagnostics}
+    assert methods <= {"rss-hwm", "tracemalloc"} and len(methods) == 1
     assert sum(table.column("validated").to_pylist()) >= 12
 
 
@@ -311,8 +314,8 @@ def test_progress_bar_on_a_tty() -> None:
     bar.update([{"status": "ok"}] * 2)
     bar.close()
     text = stream.getvalue()
-    assert "\r" in text and "4/4" in text and "run/s" in text and "ETA" in text
-    assert "errors 1" in text
+    assert "\x1b[" in text and "4/4" in text and "run/s" in text and "ETA" in text
+    assert "errors 1" in text and "100.0%" in text  # a rich bar, drawn a last time
     quiet = io.StringIO()
     bar = Progress("mira run x", 4, stream=quiet)
     bar.update([{"status": "ok"}] * 4)
@@ -323,8 +326,12 @@ def test_progress_bar_on_a_tty() -> None:
 def test_deterministic_run_one(manifest: Manifest) -> None:
     run = next(r for r in manifest.runs if r.algorithm == "mira-prm")
     a, b = run_one(manifest, run, True), run_one(manifest, run, False)
-    assert {k: a[k] for k in content_fields()} == {k: b[k] for k in content_fields()}
-    assert np.isfinite(a["peak_mem_mb"])
+    diag_a, diag_b = json.loads(a.pop("diagnostics")), json.loads(b.pop("diagnostics"))
+    assert diag_a.pop("peak_mem_method") in {"rss-hwm", "tracemalloc"}
+    assert diag_a == diag_b  # memory adds its method to the diagnostics, nothing else
+    assert {k: a[k] for k in content_fields() if k != "diagnostics"} == {
+        k: b[k] for k in content_fields() if k != "diagnostics"}
+    assert np.isfinite(a["peak_mem_mb"]) and b["peak_mem_mb"] is None
 
 
 def test_dask_without_the_extra_names_it(manifest: Manifest, tmp_path: Path,
@@ -344,9 +351,10 @@ def test_progress_note_keeps_the_bar() -> None:
     bar = Progress("mira run x", 4, stream=stream)
     bar.update([{"status": "ok"}] * 4)
     bar.note("mira run: a note")
+    bar.close()
     text = stream.getvalue()
-    assert "\rmira run: a note" in text
-    assert text.split("a note")[-1].strip().endswith("errors 0")  # the bar, drawn again
+    assert "mira run: a note\n" in text
+    assert "errors 0" in text.split("a note")[-1]  # the bar, drawn again below the note
     quiet = io.StringIO()
     Progress("mira run x", 4, enabled=False, stream=quiet).note("hidden")
     assert quiet.getvalue() == ""

@@ -9,6 +9,7 @@ title and the notes (among them the records-used line).
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -182,8 +183,7 @@ def to_csv(table: Table) -> str:
     return table.frame.to_csv(index=False, float_format=CSV_FLOAT_FORMAT, lineterminator="\n")
 
 
-def to_text(table: Table) -> str:
-    """Terminal text: title, aligned columns, notes."""
+def _plain_text(table: Table) -> str:
     cols = [str(c) for c in table.frame.columns]
     rows = formatted(table)
     widths = [max([len(c), *(len(r[i]) for r in rows)]) for i, c in enumerate(cols)]
@@ -198,6 +198,45 @@ def to_text(table: Table) -> str:
     out += [line(r) for r in rows]
     out += [f"  note: {n}" for n in table.notes]
     return "\n".join(out) + "\n"
+
+
+def _rich_text(table: Table) -> str:
+    """The table drawn by `rich` (box lines, ANSI styles) for a terminal of today's width."""
+    import io
+    import shutil
+
+    from rich import box
+    from rich.console import Console
+    from rich.measure import Measurement
+    from rich.table import Table as RichTable
+    from rich.text import Text
+
+    grid = RichTable(header_style="bold", box=box.SIMPLE_HEAD, pad_edge=False)
+    for col, num in zip(table.frame.columns, _numeric(table.frame), strict=True):
+        grid.add_column(str(col), justify="right" if num else "left", no_wrap=True)
+    for row in formatted(table):
+        grid.add_row(*(Text(cell) for cell in row))
+    buf = io.StringIO()
+    console = Console(file=buf, force_terminal=True, width=shutil.get_terminal_size().columns,
+                      highlight=False)
+    # never crop or wrap a cell: a table wider than the terminal is drawn at its full width
+    # (the terminal wraps its lines, as it does the plain text's)
+    wide = Measurement.get(console, console.options.update_width(10_000), grid).maximum
+    console.width = max(console.width, wide)
+    console.print(Text(f"{table.name}: {table.title}", style="bold"))
+    console.print(grid)
+    for note in table.notes:
+        console.print(Text(f"  note: {note}", style="dim"))
+    return buf.getvalue()
+
+
+def to_text(table: Table, rich: bool | None = None) -> str:
+    """Terminal text: title, aligned columns, notes. `rich`: a `rich` table with box lines and
+    styles instead (None: when stdout is a terminal); plain text otherwise, for logs and
+    parsers."""
+    if rich is None:
+        rich = bool(getattr(sys.stdout, "isatty", lambda: False)())
+    return _rich_text(table) if rich else _plain_text(table)
 
 
 RENDERERS: dict[str, Callable[[Table], str]] = {".md": to_markdown, ".csv": to_csv,

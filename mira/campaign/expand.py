@@ -124,17 +124,27 @@ class Listing:
 
     name: str
     title: str
-    run_keys: int
-    records: int
+    run_keys: int | None
+    records: int | None
     runtime: str
+    problem: str = ""
+    """Why the definition cannot be expanded here (e.g. a `files:` map not found); counts None."""
 
 
 def list_experiments(experiments_dir: Path = DEFAULT_DIR) -> list[Listing]:
-    """Every definition's name, title, run keys, expected records and measured run time."""
+    """Every definition's name, title, run keys, expected records and measured run time.
+
+    A definition that cannot be expanded here is listed with its problem, not raised: one bad
+    or incomplete file (a template whose map is not there yet) must not hide the others.
+    """
     out = []
     for path in sorted(Path(experiments_dir).glob("*.yaml"), key=lambda p: p.stem):
-        defn = _parse(path)
-        design = expand(defn)
+        try:
+            defn = _parse(path)
+            design = expand(defn)
+        except InputError as exc:
+            out.append(Listing(path.stem, "", None, None, "", problem=str(exc)))
+            continue
         out.append(Listing(defn.name, defn.title, len(design.runs), design.expected_records,
                            defn.runtime))
     return out

@@ -11,7 +11,9 @@ import sys
 
 import typer
 
+import mira.cli.init  # noqa: F401  (registers `mira init`)
 from mira.cli import campaign, maps, plan  # noqa: F401  (registers the commands)
+from mira.cli import report as _report  # noqa: F401  (registers `mira report`)
 from mira.cli.common import app
 from mira.errors import InputError
 

@@ -25,6 +25,10 @@ def list_cmd(experiments_dir: ExperimentsDirOpt = Path("experiments")) -> None:
     rows = list_experiments(experiments_dir)
     typer.echo(f"{'experiment':14s} {'run keys':>9s} {'records':>9s}  {'run time':14s}  title")
     for r in rows:
+        if r.problem:
+            typer.echo(f"{r.name:14s} {'-':>9s} {'-':>9s}  {'-':14s}  cannot be listed: "
+                       f"{r.problem}")
+            continue
         typer.echo(f"{r.name:14s} {r.run_keys:9,d} {r.records:9,d}  {r.runtime or '-':14s}  "
                    f"{r.title}")
 
@@ -86,7 +90,10 @@ def run_cmd(
     retry_errors: Annotated[bool, typer.Option(
         "--retry-errors", help="Rerun the keys whose record has status error.")] = False,
     memory: Annotated[bool, typer.Option(
-        "--memory/--no-memory", help="Measure peak memory in a separate untimed pass.")
+        "--memory/--no-memory",
+        help="Record peak memory: the worker's RSS growth during the timed planning call "
+             "(Linux /proc; without a writable /proc/self/clear_refs, a separate untimed "
+             "tracemalloc pass).")
     ] = True,
     experiments_dir: ExperimentsDirOpt = Path("experiments"),
     manifests_dir: ManifestsDirOpt = Path("manifests"),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from typing import Any
 
@@ -183,18 +184,22 @@ def evaluate_mission(
     updates: Sequence[MapUpdate] = (),
     overrides: dict | None = None,
     par_factor: float = PAR_FACTOR,
+    probe: AbstractContextManager | None = None,
 ) -> Evaluation:
     """Plan `poses` with `algorithm` under the deadline, then validate and reference (untimed).
 
     With `updates` (closures between legs, for planners that accept them) each leg is
-    validated and referenced on the map as it was when that leg was planned.
+    validated and referenced on the map as it was when that leg was planned. A `probe`
+    (e.g. the runner's RSS probe) is entered just before the clock starts and left just after
+    it stops, so whatever it measures stays outside the timed call.
     """
     call = planning_call(grid, algorithm, profile=profile, overrides=overrides,
                          node_ceiling=node_ceiling, updates=updates)
     poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-    t0 = time.perf_counter()
-    result = call(poses, rng, t0 + deadline_s)
-    wall = time.perf_counter() - t0
+    with probe if probe is not None else nullcontext():
+        t0 = time.perf_counter()
+        result = call(poses, rng, t0 + deadline_s)
+        wall = time.perf_counter() - t0
     legs = [leg.waypoints for leg in result.legs]
     validation, reference = _check_by_map_version(grid, poses, legs, updates)
     return Evaluation(

@@ -58,7 +58,15 @@ _MEASURES = [
     *[_f(name, _I64) for name in COUNTER_FIELDS],
     *[_f(f"t_{p}", _F64) for p in TIME_PHASES],
     *[_f(name, _I64) for name in VALIDATION_FIELDS],
-    _f("min_clearance", _F64), _f("peak_mem_mb", _F64),
+    _f("min_clearance", _F64),
+    # peak_mem_mb: MiB the worker process's resident set grew during the one timed planning
+    # call (peak RSS, VmHWM, after resetting it via /proc/self/clear_refs, minus the RSS
+    # before; NumPy and numba memory included). Memory the process already held and reuses
+    # is not counted, so a small run after a large one can show 0. Where clear_refs is not
+    # writable (not Linux): the peak of Python/NumPy allocations (tracemalloc) of a second,
+    # untimed planning pass. The method is `peak_mem_method` in `diagnostics` ("rss-hwm" or
+    # "tracemalloc"); null (and no method) under `mira run --no-memory`.
+    _f("peak_mem_mb", _F64),
 ]
 _LEGS = [
     _f("waypoints", pa.list_(pa.list_(pa.list_(_I32)))),

@@ -319,7 +319,9 @@ def run_campaign(manifest: Manifest | str | Path, results_dir: str | Path, *, jo
     """Run every not-yet-recorded key of a manifest in parallel, resuming what is on disk.
 
     `jobs`: workers (negative: every CPU), capped at the CPUs available and the runs pending
-    (a Dask cluster: at the runs pending). `chunk_size`: runs per task (default 1)."""
+    (a Dask cluster: at the runs pending). `chunk_size`: runs per task (default 1).
+    `measure_memory`: fill `peak_mem_mb` (`mira.run.one`: the RSS growth of the timed planning
+    call, nearly free on Linux). `progress`: the bar on stderr (`mira.run.progress`)."""
     t0 = time.perf_counter()
     manifest = _as_manifest(manifest)
     require_usable_results(results_dir, manifest.experiment)  # names bad parts, `mira repair`

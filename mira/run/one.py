@@ -1,16 +1,21 @@
 """One run key: its inputs from the manifest, `run_one` (the timed evaluation and its record),
-`failed_record` (the `error` record of a run that could not finish), and the separate,
-untimed memory pass.
+`failed_record` (the `error` record of a run that could not finish), and peak memory.
 
 Timing: each process runs one key at a time (a process-wide lock, so dask worker threads
-cannot overlap), after `warm_up()`. Peak memory comes from a second, untimed planning pass of
-the same key under `tracemalloc` (planners are deterministic given the key's RNG), so tracing
-never slows the timed pass. Both passes plan through `mira.evaluate.mission.planning_call`.
+cannot overlap), after `warm_up()`. Peak memory is measured around the one timed planning
+call, outside its timer: on Linux the process's peak RSS is reset (`5` into
+/proc/self/clear_refs) just before it and VmHWM is read from /proc/self/status right after,
+so `peak_mem_mb` is the worker's RSS growth during planning (NumPy and numba allocations
+included) at the cost of a few /proc reads. Where clear_refs cannot be written, a second,
+untimed planning pass of the key under `tracemalloc` is the fallback (planners are
+deterministic given the key's RNG). The method is in the record's diagnostics JSON as
+`peak_mem_method` (`rss-hwm` or `tracemalloc`; absent when memory was not measured).
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 import threading
 import time
 import tracemalloc
@@ -34,6 +39,12 @@ if TYPE_CHECKING:
     from mira.campaign.manifest import Manifest
 
 _RUN_LOCK = threading.Lock()
+CLEAR_REFS = "/proc/self/clear_refs"
+PROC_STATUS = "/proc/self/status"
+METHOD_RSS = "rss-hwm"
+METHOD_TRACEMALLOC = "tracemalloc"
+MEMORY_METHOD_KEY = "peak_mem_method"
+"""Key of the memory method in a record's diagnostics JSON (set only when memory is measured)."""
 
 
 def patrol_poses(poses: np.ndarray, epochs: int) -> np.ndarray:
@@ -145,8 +156,58 @@ def failed_record(manifest: Any, run: RunSpec, reason: str, provenance_fields: d
                         par_factor=proto.par_factor, provenance=provenance_fields)
 
 
+def _status_kb(name: str) -> int:
+    """A `VmXXX:  N kB` field of /proc/self/status, in KiB."""
+    with open(PROC_STATUS, encoding="ascii") as fh:
+        for line in fh:
+            if line.startswith(name + ":"):
+                return int(line.split()[1])
+    raise KeyError(name)
+
+
+def reset_peak_rss() -> int | None:
+    """Reset the process's peak RSS to its current RSS and return that RSS (KiB); None where
+    /proc/self/clear_refs is absent or not writable (then measure with `tracemalloc`)."""
+    try:
+        fd = os.open(CLEAR_REFS, os.O_WRONLY)
+        try:
+            os.write(fd, b"5")
+        finally:
+            os.close(fd)
+        return _status_kb("VmRSS")
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def rss_growth_mb(rss_before_kb: int) -> float | None:
+    """Peak RSS since `reset_peak_rss` minus the RSS it returned, in MiB (None if unreadable)."""
+    try:
+        return max(0, _status_kb("VmHWM") - rss_before_kb) / 1024
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+class RssProbe:
+    """Context manager around the timed planning call (entered before its clock starts, left
+    after it stops): `mb` is the call's RSS growth in MiB, None where the probe is unavailable."""
+
+    def __init__(self) -> None:
+        self.mb: float | None = None
+        self._before: int | None = None
+
+    def __enter__(self) -> RssProbe:
+        self._before = reset_peak_rss()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.mb = None if self._before is None else rss_growth_mb(self._before)
+
+
 def run_one(manifest: Manifest, run: RunSpec, measure_memory: bool = False) -> dict:
-    """Evaluate one run key and return its record; an exception becomes an `error` record."""
+    """Evaluate one run key and return its record; an exception becomes an `error` record.
+
+    With `measure_memory`, `peak_mem_mb` is the RSS growth of the timed planning call
+    (`rss-hwm`), or where that probe is unavailable the peak of an untimed `tracemalloc` pass."""
     with _RUN_LOCK:
         warm_up()
         prov = provenance()
@@ -155,16 +216,23 @@ def run_one(manifest: Manifest, run: RunSpec, measure_memory: bool = False) -> d
         info = run_info(manifest, run)
         try:
             fmap, poses, updates = run_inputs(manifest, run)
+            poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
+            probe = RssProbe() if measure_memory else None
             evaluation = evaluate_mission(
                 fmap.grid, poses, run.algorithm, run.rng(), seed=run.seed,
                 node_ceiling=run.node_ceiling, deadline_s=proto.deadline_s,
                 par_factor=proto.par_factor, profile=run.profile,
-                overrides=run.overrides_dict(), updates=updates)
+                overrides=run.overrides_dict(), updates=updates, probe=probe)
+            peak = None if probe is None else probe.mb
         except Exception as exc:  # noqa: BLE001 - a broken run must not end the campaign
             return failed_record(manifest, run, _message(exc), prov)
-        peak = None
-        if measure_memory:
+        method = METHOD_RSS if peak is not None else None
+        if measure_memory and peak is None:
             with contextlib.suppress(Exception):
                 peak = peak_planning_mb(fmap.grid, poses, run, proto.deadline_s, updates)
+                method = METHOD_TRACEMALLOC
+        if method is not None:
+            res = evaluation.result
+            res.diagnostics = {**res.diagnostics, MEMORY_METHOD_KEY: method}
         return record_from_evaluation(run, info, evaluation, par_factor=proto.par_factor,
                                       peak_mem_mb=peak, provenance=prov)

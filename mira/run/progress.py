@@ -1,5 +1,6 @@
-"""Progress of a campaign on stderr: a bar with rate, ETA and error count, and the runner's
-one-line notes (a capped worker count, a dead worker) printed without breaking the bar."""
+"""Progress of a campaign on stderr: a `rich` bar with rate, ETA and error count on a
+terminal, a plain line every 30 s (and at the end) otherwise, and the runner's one-line notes
+(a capped worker count, a dead worker) printed without breaking the bar."""
 
 from __future__ import annotations
 
@@ -8,6 +9,11 @@ import sys
 import time
 from collections.abc import Sequence
 from typing import IO
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, ProgressColumn, Task, TextColumn
+from rich.progress import Progress as RichProgress
+from rich.text import Text
 
 from mira.planners.base import STATUS_ERROR
 
@@ -23,8 +29,19 @@ def _clock(seconds: float) -> str:
     return f"{s // 60}:{s % 60:02d}"
 
 
+class _Stats(ProgressColumn):
+    """`R run/s ETA m:ss errors N` of the owning `Progress` (its overall rate)."""
+
+    def __init__(self, owner: Progress) -> None:
+        super().__init__()
+        self.owner = owner
+
+    def render(self, task: Task) -> Text:
+        return Text(self.owner.stats())
+
+
 class Progress:
-    """A \\r progress bar with rate and ETA on a TTY; a line every 30 s otherwise."""
+    """A rich progress bar on a TTY; a plain line every 30 s and at the end otherwise."""
 
     def __init__(self, label: str, total: int, enabled: bool = True,
                  stream: IO[str] | None = None) -> None:
@@ -34,47 +51,65 @@ class Progress:
         self.quiet = not enabled
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.done = self.errors = 0
-        self.drawn = ""
         self.t0 = self.last = time.monotonic()
+        self.console = Console(file=self.stream, force_terminal=self.tty or None,
+                               highlight=False, soft_wrap=not self.tty)
+        self.bar: RichProgress | None = None
+        if self.enabled and self.tty:
+            self.bar = RichProgress(
+                TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                TextColumn("{task.percentage:>5.1f}%"), _Stats(self),
+                console=self.console, refresh_per_second=4, transient=False)
+            self.task = self.bar.add_task(label, total=total)
+            self.bar.start()
 
-    def _line(self) -> str:
+    def stats(self) -> str:
+        """Rate, ETA and error count so far."""
         elapsed = max(time.monotonic() - self.t0, 1e-9)
         rate = self.done / elapsed
         eta = (self.total - self.done) / rate if rate > 0 else math.inf
+        return f"{rate:.1f} run/s ETA {_clock(eta)} errors {self.errors}"
+
+    def _line(self) -> str:
         frac = self.done / self.total
         bar = "#" * int(24 * frac) + "." * (24 - int(24 * frac))
         return (f"{self.label} [{bar}] {self.done}/{self.total} {100 * frac:5.1f}% "
-                f"{rate:.1f} run/s ETA {_clock(eta)} errors {self.errors}")
+                f"{self.stats()}")
 
     def update(self, records: Sequence[dict]) -> None:
-        """Count finished records and redraw (TTY: at most 10 Hz)."""
+        """Count finished records and advance the bar (not a TTY: a line every 30 s)."""
         self.done += len(records)
         self.errors += sum(r["status"] == STATUS_ERROR for r in records)
         if not self.enabled:
             return
+        if self.bar is not None:
+            self.bar.update(self.task, completed=self.done)
+            return
         now = time.monotonic()
-        if self.tty and (now - self.last >= 0.1 or self.done == self.total):
-            self.drawn = self._line()
-            self.stream.write("\r" + self.drawn)
-            self.stream.flush()
-            self.last = now
-        elif not self.tty and now - self.last >= PROGRESS_INTERVAL_S:
+        if now - self.last >= PROGRESS_INTERVAL_S:
             self.stream.write(self._line() + "\n")
             self.stream.flush()
             self.last = now
 
     def note(self, text: str) -> None:
-        """Print one line (unless progress output is off); on a TTY above the redrawn bar."""
+        """Print one line (unless progress output is off); on a TTY above the live bar."""
         if self.quiet:
             return
-        if self.tty and self.drawn:
-            self.stream.write("\r" + text.ljust(len(self.drawn)) + "\n\r" + self.drawn)
+        if self.bar is not None:
+            self.bar.console.print(text, markup=False, highlight=False)
         else:
             self.stream.write(text + "\n")
-        self.stream.flush()
+            self.stream.flush()
 
     def close(self) -> None:
-        """End the bar (TTY) or print the final line."""
-        if self.enabled:
-            self.stream.write(("\r" if self.tty else "") + self._line() + "\n")
+        """Stop the bar, drawn a last time (TTY), or print the final line."""
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.update(self.task, completed=self.done)
+            self.bar.refresh()
+            self.bar.stop()
+            self.bar = None
+        else:
+            self.stream.write(self._line() + "\n")
             self.stream.flush()

@@ -1,0 +1,35 @@
+"""`mira init DIR`: a study folder outside the repository (mira.campaign.study)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mira.cli.common import app
+
+
+def _has_command(name: str) -> bool:
+    return any((c.name or (c.callback.__name__ if c.callback else "")) == name
+               for c in app.registered_commands)
+
+
+@app.command("init")
+def init_cmd(
+    directory: Annotated[Path, typer.Argument(
+        help="The study folder to create (must not exist, or be empty).", show_default=False)],
+    force: Annotated[bool, typer.Option(
+        "--force", help="Use a non-empty folder: add only the missing files, overwrite "
+                        "none.")] = False,
+) -> None:
+    """Create a study folder: the paper's definitions and frozen manifests, a template for
+    your own maps and a README; then run `mira run/validate/analyze` inside it."""
+    from mira.campaign.study import init_study
+
+    out = init_study(directory, force=force, has_report=_has_command("report"))
+    kept = f", kept {len(out.kept)} existing" if out.kept else ""
+    typer.echo(f"initialised {directory}/: wrote {len(out.written)} files{kept} "
+               f"(definitions and manifests from {out.source})")
+    typer.echo(f"next: cd {directory} && mira run smoke && mira validate smoke && "
+               "mira analyze smoke  (see README.md)")

@@ -1,0 +1,44 @@
+"""`mira report`: the campaign's analysis as one self-contained HTML page."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mira.cli.common import ExpArg, ExperimentsDirOpt, ManifestsDirOpt, ResultsDirOpt, app
+from mira.errors import InputError
+
+
+@app.command("report")
+def report_cmd(
+    experiment: ExpArg,
+    out: Annotated[Path | None, typer.Option(
+        "--out", help="HTML file to write (default: results/EXP/report.html).",
+        show_default=False)] = None,
+    resamples: Annotated[int | None, typer.Option(
+        help="Bootstrap resamples (default: the manifest's protocol).")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the bootstrap and Monte-Carlo draws.")] = 0,
+    allow_incomplete: Annotated[bool, typer.Option(
+        "--allow-incomplete", help="Report even when records are missing (tables say so).")
+    ] = False,
+    experiments_dir: ExperimentsDirOpt = Path("experiments"),
+    manifests_dir: ManifestsDirOpt = Path("manifests"),
+    results_dir: ResultsDirOpt = Path("results"),
+) -> None:
+    """Analyse EXP (as `mira analyze`) and write one self-contained HTML report: title, record
+    counts, validation state, every table and figure, paper vs ours, and provenance."""
+    from mira.workspace import analyze_experiment
+
+    if resamples is not None and resamples < 100:
+        raise InputError(f"--resamples {resamples}: use at least 100")
+    if out is not None and out.is_dir():
+        raise InputError(f"--out {out}: is a folder, not a file")
+    if out is not None and out.suffix.lower() not in (".html", ".htm"):
+        raise InputError(f"--out {out}: expected a file ending in .html")
+    result = analyze_experiment(experiment, experiments_dir, manifests_dir, results_dir,
+                                resamples=resamples, seed=seed,
+                                allow_incomplete=allow_incomplete, report=out)
+    typer.echo(f"wrote {result.report} ({len(result.tables)} tables, {len(result.figures)} "
+               f"figures, {result.records_used} records)")
