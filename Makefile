@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test run bench lint clean
+.PHONY: install test run paper bench lint clean
 
 install: $(STAMP)
 
@@ -21,6 +21,9 @@ run: install
 	$(BIN)/mira run exp9
 	$(BIN)/mira validate exp9
 	$(BIN)/mira analyze exp9
+
+paper: install
+	$(BIN)/mira paper
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py

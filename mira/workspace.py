@@ -5,11 +5,12 @@ experiments/<exp>.yaml  ->  manifests/<exp>/ (frozen)  ->  results/<exp>/records
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mira.campaign.definition import experiment_path
+from mira.campaign.definition import experiment_path, load_definition
 from mira.campaign.expand import load_design
 from mira.campaign.manifest import (
     ERROR,
@@ -232,3 +233,38 @@ def repair_results(experiment: str, results_dir: Path = RESULTS_DIR) -> Repair:
         out.moved = quarantine_parts(rdir)
         out.kept = len(part_files(rdir))
     return out
+
+
+PAPER_EXPERIMENTS = tuple(f"exp{i}" for i in range(1, 10))
+"""The campaigns of the paper, in its order (`mira paper`)."""
+
+
+def run_paper(experiments: Sequence[str] = PAPER_EXPERIMENTS,
+              experiments_dir: Path = EXPERIMENTS_DIR, manifests_dir: Path = MANIFESTS_DIR,
+              results_dir: Path = RESULTS_DIR, *, jobs: int = 2, measure_memory: bool = True,
+              progress: bool = True) -> tuple[list, Path]:
+    """Run, validate, analyse and report every campaign, then write results/index.html
+    linking the reports; returns the index entries and the page's path."""
+    import time
+
+    from mira.report.index import PaperEntry, render_index
+    from mira.run.campaign import run_campaign
+    from mira.util.atomic import write_text_atomic
+
+    entries = []
+    t_all = time.perf_counter()
+    for name in experiments:
+        t0 = time.perf_counter()
+        manifest = ensure_manifest(name, experiments_dir, manifests_dir)
+        summary = run_campaign(manifest, results_dir, jobs=jobs, progress=progress,
+                               measure_memory=measure_memory)
+        validation = validate_experiment(name, experiments_dir, manifests_dir, results_dir)
+        result = analyze_experiment(name, experiments_dir, manifests_dir, results_dir)
+        report = Path(result.report).resolve().relative_to(Path(results_dir).resolve())
+        entries.append(PaperEntry(
+            manifest.experiment, load_definition(name, experiments_dir).title, summary.ran,
+            summary.errors, summary.wall_s, time.perf_counter() - t0, not validation.errors,
+            len(validation.errors), report.as_posix()))
+    index = Path(results_dir) / "index.html"
+    write_text_atomic(index, render_index(entries, time.perf_counter() - t_all))
+    return entries, index

@@ -138,3 +138,17 @@ def test_every_value_is_escaped_and_large_differences_are_marked():
     (-52, -190, "large"), (17, -106, "large"), (5, float("nan"), "missing"), (float("nan"), 3, "")])
 def test_the_large_difference_rule(paper, ours, mark):
     assert row_mark(paper, ours) == mark
+
+
+def test_paper_runs_each_campaign_and_links_its_report(tmp_path, capsys):
+    """`mira paper` on two small campaigns: run, validate, analyse, report, one index."""
+    results = tmp_path / "results"
+    code, out, _ = run(["paper", "--experiments", "smoke,smoke-exp8", "--no-memory",
+                        "--experiments-dir", REPO / "experiments", "--manifests-dir",
+                        REPO / "manifests", "--results-dir", results], capsys)
+    assert code == 0 and "2 campaigns in" in out, out
+    index = (results / "index.html").read_text()
+    for name in ("smoke", "smoke-exp8"):
+        assert f'href="{name}/report.html"' in index
+        assert (results / name / "report.html").stat().st_size > 0
+    assert out.count("clean") == 2

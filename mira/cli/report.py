@@ -42,3 +42,32 @@ def report_cmd(
                                 allow_incomplete=allow_incomplete, report=out)
     typer.echo(f"wrote {result.report} ({len(result.tables)} tables, {len(result.figures)} "
                f"figures, {result.records_used} records)")
+
+
+@app.command("paper")
+def paper_cmd(
+    experiments: Annotated[str | None, typer.Option(
+        help="Comma-separated campaigns (default: exp1 ... exp9, the whole paper).")] = None,
+    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Parallel workers.")] = 2,
+    memory: Annotated[bool, typer.Option(
+        "--memory/--no-memory", help="Record each run's planning memory (RSS growth).")
+    ] = True,
+    experiments_dir: ExperimentsDirOpt = Path("experiments"),
+    manifests_dir: ManifestsDirOpt = Path("manifests"),
+    results_dir: ResultsDirOpt = Path("results"),
+) -> None:
+    """Run, validate, analyse and report every campaign of the paper (resuming what is
+    recorded), then write results/index.html linking the nine reports."""
+    from mira.workspace import PAPER_EXPERIMENTS, run_paper
+
+    if jobs < 1:
+        raise InputError(f"--jobs {jobs}: must be at least 1")
+    names = ([e.strip() for e in experiments.split(",") if e.strip()] if experiments
+             else list(PAPER_EXPERIMENTS))
+    entries, index = run_paper(names, experiments_dir, manifests_dir, results_dir, jobs=jobs,
+                               measure_memory=memory)
+    for e in entries:
+        typer.echo(f"{e.experiment:10s} {e.runs:7,d} runs, {e.errors} errors, "
+                   f"{e.total_s:7.1f} s, {'clean' if e.clean else 'PROBLEMS'}: {e.report}")
+    total = sum(e.total_s for e in entries)
+    typer.echo(f"{len(entries)} campaigns in {total / 60:.1f} min -> {index}")
