@@ -141,7 +141,7 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     out = Path(report) if report is not None else result.out_dir / REPORT_FILE
     write_report(out, result, v, records, experiment=manifest.experiment,
                  title=definition.title, factor=definition.factor, manifest_dir=directory)
-    return ReportedAnalysis(result, out)
+    return ReportedAnalysis(result, out, v)
 
 
 REPORT_FILE = "report.html"
@@ -155,10 +155,12 @@ class ReportedAnalysis:
 
     result: Any
     report: Path
+    validation: Validation
+    """The `mira validate` state the analysis checked before it ran (and the report shows)."""
 
     def __getattr__(self, name: str) -> Any:
         """The analysis result's attribute (tables, figures, records_used, ...)."""
-        if name == "result":
+        if name in ("result", "validation"):
             raise AttributeError(name)
         return getattr(self.result, name)
 
@@ -258,8 +260,8 @@ def run_paper(experiments: Sequence[str] = PAPER_EXPERIMENTS,
         manifest = ensure_manifest(name, experiments_dir, manifests_dir)
         summary = run_campaign(manifest, results_dir, jobs=jobs, progress=progress,
                                measure_memory=measure_memory)
-        validation = validate_experiment(name, experiments_dir, manifests_dir, results_dir)
         result = analyze_experiment(name, experiments_dir, manifests_dir, results_dir)
+        validation = result.validation  # validated once, by the analysis
         report = Path(result.report).resolve().relative_to(Path(results_dir).resolve())
         entries.append(PaperEntry(
             manifest.experiment, load_definition(name, experiments_dir).title, summary.ran,

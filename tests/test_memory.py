@@ -64,24 +64,30 @@ def test_smoke_campaign_records_carry_memory(capsys, tmp_path: Path) -> None:
         assert methods == {METHOD_RSS}
 
 
-def test_large_map_shows_more_memory_than_a_tiny_one() -> None:
+@pytest.mark.parametrize("probe", ["rss", "fallback"])
+def test_large_map_shows_more_memory_than_a_tiny_one(probe: str) -> None:
     """In a fresh process, as in a campaign worker: the figure is RSS growth, so memory an
-    earlier run (or test) freed and the allocator reuses is not counted again."""
+    earlier run (or test) freed and the allocator reuses is not counted again. Both methods:
+    the RSS probe (where /proc/self/clear_refs is writable) and the tracemalloc fallback."""
+    disable = "mira.run.one.CLEAR_REFS = '/nonexistent/clear_refs'" if probe == "fallback" else ""
     script = textwrap.dedent(f"""
-        import sys
+        import json, sys
         sys.path.insert(0, {str(Path(__file__).parent)!r})
+        import mira.run.one
+        {disable}
         from test_memory import one_run
         from mira.run.one import run_one
         tiny, large = one_run(48, 64), one_run(1024, 1024)
         recs = [run_one(m, spec, True) for m, spec in (tiny, large)]
-        print(*(r["status"] for r in recs), *(r["peak_mem_mb"] for r in recs))
+        print(json.dumps([[r["status"], r["peak_mem_mb"], json.loads(r["diagnostics"])
+                           .get("peak_mem_method")] for r in recs]))
     """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         check=True, cwd=REPO).stdout.split()
-    status_a, status_b, small, big = out[0], out[1], float(out[2]), float(out[3])
+                         check=True, cwd=REPO).stdout.strip().splitlines()[-1]
+    (status_a, small, method_a), (status_b, big, method_b) = json.loads(out)
     assert status_a == status_b == "ok"
-    if not _rss_probe_works():
-        pytest.skip("/proc/self/clear_refs is not writable here: the tracemalloc fallback runs")
+    expected = METHOD_RSS if probe == "rss" and _rss_probe_works() else METHOD_TRACEMALLOC
+    assert method_a == method_b == expected
     # A* on a 1024x1024 map holds per-cell arrays of several MiB; on 48x64 a few KiB
     assert big > 4 and big > 10 * max(small, 0.1), (small, big)
 

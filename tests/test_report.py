@@ -91,8 +91,7 @@ def test_smoke_report_is_self_contained_and_renders(capsys, tmp_path):
     assert sha in page and "runs over 64" not in page and "over 64 runs" in page
     assert "Holm" in page and "large" in page          # the verdict rule notes, the marks
 
-    if CHROMIUM is None:
-        pytest.skip("no chromium binary found (CI installs it in .ci/run); browser check skipped")
+    assert CHROMIUM is not None, "no chromium binary: `make test` installs Debian's chromium"
     check = tmp_path / "check.html"
     check.write_text(page.replace("<head>", "<head>" + TRAP, 1)
                      .replace("</body>", CHECK + "</body>", 1), encoding="utf-8")

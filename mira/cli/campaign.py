@@ -8,11 +8,16 @@ from typing import Annotated
 import typer
 
 from mira.cli.common import (
+    AllowIncompleteOpt,
     ExpArg,
     ExperimentsDirOpt,
     ManifestsDirOpt,
+    ResamplesOpt,
     ResultsDirOpt,
+    SeedOpt,
     app,
+    check_analysis_options,
+    check_jobs,
 )
 from mira.errors import InputError
 
@@ -106,8 +111,7 @@ def run_cmd(
     from mira.run.store import check_results_folder
     from mira.workspace import ensure_manifest
 
-    if jobs < 1:
-        raise InputError(f"--jobs {jobs}: must be at least 1")
+    check_jobs(jobs)
     if backend not in ("loky", "dask"):
         raise InputError(f"--backend {backend}: choose loky or dask")
     if backend == "dask" and not address:
@@ -144,12 +148,9 @@ def run_cmd(
 @app.command("analyze")
 def analyze_cmd(
     experiment: ExpArg,
-    resamples: Annotated[int | None, typer.Option(
-        help="Bootstrap resamples (default: the manifest's protocol).")] = None,
-    seed: Annotated[int, typer.Option(help="Seed of the bootstrap and Monte-Carlo draws.")] = 0,
-    allow_incomplete: Annotated[bool, typer.Option(
-        "--allow-incomplete", help="Analyse even when records are missing (tables say so).")
-    ] = False,
+    resamples: ResamplesOpt = None,
+    seed: SeedOpt = 0,
+    allow_incomplete: AllowIncompleteOpt = False,
     experiments_dir: ExperimentsDirOpt = Path("experiments"),
     manifests_dir: ManifestsDirOpt = Path("manifests"),
     results_dir: ResultsDirOpt = Path("results"),
@@ -157,8 +158,7 @@ def analyze_cmd(
     """Tables and figures of an experiment's records (results/EXP/tables, figures)."""
     from mira.workspace import analyze_experiment
 
-    if resamples is not None and resamples < 100:
-        raise InputError(f"--resamples {resamples}: use at least 100")
+    check_analysis_options(resamples)
     result = analyze_experiment(experiment, experiments_dir, manifests_dir, results_dir,
                                 resamples=resamples, seed=seed,
                                 allow_incomplete=allow_incomplete)

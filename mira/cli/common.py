@@ -83,3 +83,22 @@ ExperimentsDirOpt = Annotated[Path, typer.Option(
 ManifestsDirOpt = Annotated[Path, typer.Option(
     "--manifests-dir", help="Folder of frozen manifests.")]
 ResultsDirOpt = Annotated[Path, typer.Option("--results-dir", help="Folder of run results.")]
+
+ResamplesOpt = Annotated[int | None, typer.Option(
+    help="Bootstrap resamples (default: the manifest's protocol).")]
+SeedOpt = Annotated[int, typer.Option(help="Seed of the bootstrap and Monte-Carlo draws.")]
+AllowIncompleteOpt = Annotated[bool, typer.Option(
+    "--allow-incomplete", help="Analyse even when records are missing (tables say so).")]
+JobsOpt = Annotated[int, typer.Option("--jobs", "-j", help="Parallel workers.")]
+
+
+def check_analysis_options(resamples: int | None) -> None:
+    """InputError for a bootstrap too small to give a percentile CI."""
+    if resamples is not None and resamples < 100:
+        raise InputError(f"--resamples {resamples}: use at least 100")
+
+
+def check_jobs(jobs: int) -> None:
+    """InputError for fewer than one worker."""
+    if jobs < 1:
+        raise InputError(f"--jobs {jobs}: must be at least 1")

@@ -7,7 +7,19 @@ from typing import Annotated
 
 import typer
 
-from mira.cli.common import ExpArg, ExperimentsDirOpt, ManifestsDirOpt, ResultsDirOpt, app
+from mira.cli.common import (
+    AllowIncompleteOpt,
+    ExpArg,
+    ExperimentsDirOpt,
+    JobsOpt,
+    ManifestsDirOpt,
+    ResamplesOpt,
+    ResultsDirOpt,
+    SeedOpt,
+    app,
+    check_analysis_options,
+    check_jobs,
+)
 from mira.errors import InputError
 
 
@@ -17,12 +29,9 @@ def report_cmd(
     out: Annotated[Path | None, typer.Option(
         "--out", help="HTML file to write (default: results/EXP/report.html).",
         show_default=False)] = None,
-    resamples: Annotated[int | None, typer.Option(
-        help="Bootstrap resamples (default: the manifest's protocol).")] = None,
-    seed: Annotated[int, typer.Option(help="Seed of the bootstrap and Monte-Carlo draws.")] = 0,
-    allow_incomplete: Annotated[bool, typer.Option(
-        "--allow-incomplete", help="Report even when records are missing (tables say so).")
-    ] = False,
+    resamples: ResamplesOpt = None,
+    seed: SeedOpt = 0,
+    allow_incomplete: AllowIncompleteOpt = False,
     experiments_dir: ExperimentsDirOpt = Path("experiments"),
     manifests_dir: ManifestsDirOpt = Path("manifests"),
     results_dir: ResultsDirOpt = Path("results"),
@@ -31,8 +40,7 @@ def report_cmd(
     counts, validation state, every table and figure, paper vs ours, and provenance."""
     from mira.workspace import analyze_experiment
 
-    if resamples is not None and resamples < 100:
-        raise InputError(f"--resamples {resamples}: use at least 100")
+    check_analysis_options(resamples)
     if out is not None and out.is_dir():
         raise InputError(f"--out {out}: is a folder, not a file")
     if out is not None and out.suffix.lower() not in (".html", ".htm"):
@@ -48,7 +56,7 @@ def report_cmd(
 def paper_cmd(
     experiments: Annotated[str | None, typer.Option(
         help="Comma-separated campaigns (default: exp1 ... exp9, the whole paper).")] = None,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Parallel workers.")] = 2,
+    jobs: JobsOpt = 2,
     memory: Annotated[bool, typer.Option(
         "--memory/--no-memory", help="Record each run's planning memory (RSS growth).")
     ] = True,
@@ -60,8 +68,7 @@ def paper_cmd(
     recorded), then write results/index.html linking the nine reports."""
     from mira.workspace import PAPER_EXPERIMENTS, run_paper
 
-    if jobs < 1:
-        raise InputError(f"--jobs {jobs}: must be at least 1")
+    check_jobs(jobs)
     names = ([e.strip() for e in experiments.split(",") if e.strip()] if experiments
              else list(PAPER_EXPERIMENTS))
     entries, index = run_paper(names, experiments_dir, manifests_dir, results_dir, jobs=jobs,

@@ -117,6 +117,9 @@ class MiraPRMPlanner(LegwisePlanner):
         """
         if not ses.guides[leg].feasible:
             return q, d, False, REASON_UNREACHABLE
+        tc = time.perf_counter()
+        chain = guide_chain(ses.grid.free, ses.guides[leg].polyline, ses.cfg.anytime_window)
+        times.refinement += time.perf_counter() - tc  # the guide does not change in the loop
         level = 0
         while True:
             if past(deadline):
@@ -125,7 +128,7 @@ class MiraPRMPlanner(LegwisePlanner):
             if b_rem == 0:
                 return q, d, False, REASON_CEILING_EXHAUSTED
             tr = time.perf_counter()
-            n_new, n_edges = self._escalate(ses, leg, s, t, level, b_rem)
+            n_new, n_edges = self._escalate(ses, chain, s, t, level, b_rem)
             times.refinement += time.perf_counter() - tr
             ses.added += n_new
             per_round.append(n_new)
@@ -143,7 +146,7 @@ class MiraPRMPlanner(LegwisePlanner):
                 return q, d, False, REASON_UNREACHABLE
             level += 1
 
-    def _escalate(self, ses: Session, leg: int, s: int, t: int, level: int,
+    def _escalate(self, ses: Session, chain: np.ndarray, s: int, t: int, level: int,
                   b_rem: int) -> tuple[int, int]:
         """One anytime round: up to b_batch * 2^level nodes; returns (nodes, edges) added.
 
@@ -161,7 +164,6 @@ class MiraPRMPlanner(LegwisePlanner):
             ends = alive[(comp[alive] == comp[s]) | (comp[alive] == comp[t])]
             rm.try_pairs(rm.knn_pairs(ends, prm_star_k(rm.resident)))
         b = min(b_rem, cfg.refine.b_batch * 2 ** min(level, 20), grid.free_count - rm.resident)
-        chain = guide_chain(grid.free, ses.guides[leg].polyline, cfg.anytime_window)
         at = rm.node_at
         todo = chain[at[chain[:, 0], chain[:, 1]] < 0]
         front = np.arange((len(todo) + 1) // 2)
