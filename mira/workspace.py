@@ -207,12 +207,18 @@ class Repair:
     """(from, to, why) of each part file moved into quarantine."""
     kept: int = 0
     """Readable part files left in place, untouched."""
+    superseded: int = 0
+    """Records of run keys the manifest no longer has, moved to results/EXP/superseded/."""
+    superseded_file: Path | None = None
 
 
-def repair_results(experiment: str, results_dir: Path = RESULTS_DIR) -> Repair:
-    """Move an experiment's unreadable or foreign part files into results/<exp>/quarantine/
-    (kept, never deleted; readable parts untouched), under the run lock, so `mira run` can
-    resume and rerun their keys. InputError when a results path is a file."""
+def repair_results(experiment: str, results_dir: Path = RESULTS_DIR,
+                   manifests_dir: Path = MANIFESTS_DIR) -> Repair:
+    """Move an experiment's unreadable or foreign part files into results/<exp>/quarantine/,
+    and, when its manifest is frozen, the records of run keys it no longer has (e.g. a
+    plug-in's previous version) into results/<exp>/superseded/ (kept, never deleted; readable
+    parts untouched), under the run lock, so `mira run` can resume and rerun their keys.
+    InputError when a results path is a file."""
     from mira.errors import InputError
     from mira.records.io import (
         part_files,
@@ -221,7 +227,7 @@ def repair_results(experiment: str, results_dir: Path = RESULTS_DIR) -> Repair:
         results_layout_problem,
     )
     from mira.records.schema import records_dir
-    from mira.run.store import exclusive, lock_path
+    from mira.run.store import exclusive, lock_path, supersede_rows
 
     name = Path(experiment).stem
     problem = results_layout_problem(Path(results_dir), name)
@@ -233,6 +239,10 @@ def repair_results(experiment: str, results_dir: Path = RESULTS_DIR) -> Repair:
         return out
     with exclusive(lock_path(Path(results_dir), name)):  # the runner's own lock
         out.moved = quarantine_parts(rdir)
+        directory = manifest_dir(name, manifests_dir)
+        if (directory / MANIFEST_FILE).exists():
+            known = {r.run_key for r in load_manifest(directory).runs}
+            out.superseded, out.superseded_file = supersede_rows(rdir, known)
         out.kept = len(part_files(rdir))
     return out
 
@@ -259,7 +269,8 @@ def run_paper(experiments: Sequence[str] = PAPER_EXPERIMENTS,
         t0 = time.perf_counter()
         manifest = ensure_manifest(name, experiments_dir, manifests_dir)
         summary = run_campaign(manifest, results_dir, jobs=jobs, progress=progress,
-                               measure_memory=measure_memory)
+                               measure_memory=measure_memory,
+                               plugin_dir=experiment_path(name, experiments_dir).parent)
         result = analyze_experiment(name, experiments_dir, manifests_dir, results_dir)
         validation = result.validation  # validated once, by the analysis
         report = Path(result.report).resolve().relative_to(Path(results_dir).resolve())

@@ -34,6 +34,7 @@ def _data_files() -> list[Path]:
     out = sorted(Path("experiments") / p.name for p in (REPO / "experiments").glob("*.yaml"))
     out += [Path("experiments/README.md"), Path("manifests/README.md")]
     out += sorted(p.relative_to(REPO) for p in (REPO / "manifests").glob("*/*") if p.is_file())
+    out += sorted(Path("examples") / p.name for p in (REPO / "examples").glob("*.py"))
     return out
 
 

@@ -157,8 +157,9 @@ def test_double_freeze_is_byte_identical(tmp_path: Path, source: Path) -> None:
 
 
 def test_runs_schema_covers_runspec() -> None:
-    assert set(mf.RUNS_SCHEMA.names) == {f.name for f in dataclasses.fields(RunSpec)} | {
-        "run_key"}
+    fields = {f.name for f in dataclasses.fields(RunSpec)} | {"run_key"}
+    assert set(mf.RUNS_SCHEMA_WITH_PLUGIN.names) == fields
+    assert fields - set(mf.RUNS_SCHEMA.names) == {"plugin"}  # written only when used
 
 
 def test_large_run_table_round_trips(tmp_path: Path, source: Path) -> None:

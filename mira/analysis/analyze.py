@@ -18,7 +18,7 @@ from mira.analysis.exp3 import analyze_exp3
 from mira.analysis.exp4 import analyze_exp4
 from mira.analysis.exp5 import analyze_exp5
 from mira.analysis.exp6 import analyze_exp6
-from mira.analysis.exp7 import analyze_exp7
+from mira.analysis.exp7 import analyze_compare, analyze_exp7
 from mira.analysis.exp8 import analyze_exp8
 from mira.analysis.exp9 import Settings, analyze_exp9
 from mira.analysis.movingai import analyze_movingai
@@ -36,8 +36,10 @@ ANALYSES: dict[str, Analysis] = {"exp9": analyze_exp9, "smoke": analyze_exp9,
                                  "exp6": analyze_exp6, "exp8": analyze_exp8,
                                  "smoke-exp2": analyze_exp2, "smoke-exp5": analyze_exp5,
                                  "smoke-exp8": analyze_exp8, "movingai": analyze_movingai,
-                                 "smoke-movingai": analyze_movingai}
-"""Experiment name -> its analysis (the smoke manifests are miniature Exp.9, 2, 5 and 8)."""
+                                 "smoke-movingai": analyze_movingai,
+                                 "compare": analyze_compare}
+"""Experiment name -> its analysis (the smoke manifests are miniature Exp.9, 2, 5 and 8;
+`compare`: the per-algorithm table of Exp.7 for any planners, without the paper's numbers)."""
 
 
 @dataclass(frozen=True)

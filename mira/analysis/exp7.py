@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from mira.analysis import figures, paper
+from mira.analysis import inference as I
 from mira.analysis import stats as S
 from mira.analysis.exp9 import Settings, check_columns, ordered
 from mira.analysis.tables import Coverage, Table
@@ -117,14 +118,67 @@ def family_points(frame: pd.DataFrame, units: pd.DataFrame) -> pd.DataFrame:
     return points[["family", "algorithm", "time_s", "ratio"]]
 
 
-def analyze_exp7(records: pd.DataFrame, settings: Settings,
-                 figures_dir: Path) -> tuple[list[Table], list[Path]]:
-    """Table S1, its paper comparison, and the time-vs-ratio figure."""
+def _ci(values: pd.Series, maps: pd.Series, families: pd.Series,
+        settings: Settings) -> tuple[float, float, float]:
+    """Estimate and map-cluster bootstrap 95% CI of the mean of `values` (finite only)."""
+    keep = np.isfinite(values.to_numpy(dtype=float))
+    if not keep.any():
+        return np.nan, np.nan, np.nan
+    ci = I.cluster_bootstrap(values.to_numpy(dtype=float)[keep], maps.to_numpy()[keep],
+                             families.to_numpy()[keep], n_resamples=settings.resamples,
+                             rng=settings.seed)
+    return ci.estimate, ci.low, ci.high
+
+
+def ci_table(frame: pd.DataFrame, units: pd.DataFrame, settings: Settings,
+             coverage: Coverage) -> Table:
+    """Per algorithm: success %, time and ratio with topology-stratified map-cluster
+    bootstrap 95% CIs (units resampled with their maps, within each family)."""
+    family = frame.drop_duplicates("map_id").set_index("map_id")["family"]
+    rows = []
+    for alg, g in _in_order(units, algorithm_order(frame)).groupby("algorithm", sort=False):
+        fams = g["map_id"].map(family)
+        row = {"algorithm": paper.label(alg), "units": len(g), "maps": g["map_id"].nunique()}
+        for name, values in (("success_pct", 100 * g["n_success"] / g["k"]),
+                             ("time_s", g["wall_time_s"]), ("ratio", g["ref_ratio"])):
+            est, low, high = _ci(values, g["map_id"], fams, settings)
+            row.update({name: est, f"{name}_low": low, f"{name}_high": high})
+        rows.append(row)
+    notes = (coverage.note(),
+             f"95% CIs: topology-stratified map-cluster bootstrap, {settings.resamples} "
+             "resamples (units move with their maps)",
+             "success_pct: mean per-unit seed success; time_s: over units with a validated "
+             "seed; ratio: over units whose seeds all validated")
+    formats = {c: ".2f" for c in ("success_pct", "success_pct_low", "success_pct_high")}
+    formats.update({c: ".5f" for c in ("time_s", "time_s_low", "time_s_high", "ratio",
+                                       "ratio_low", "ratio_high")})
+    return Table("compare_cis", "Per-algorithm success, time and ratio with map-cluster CIs",
+                 pd.DataFrame(rows), notes, formats)
+
+
+def _analyze(records: pd.DataFrame, settings: Settings, figures_dir: Path,
+             with_paper: bool, title: str) -> tuple[list[Table], list[Path]]:
     check_columns(records, REQUIRED)
     units = per_unit(records, settings)
     cover = settings.counter.coverage(records)
-    tables = [table_s1(records, units, cover), paper_table(units, cover)]
+    tables = [table_s1(records, units, cover)]
+    tables.append(paper_table(units, cover) if with_paper
+                  else ci_table(records, units, settings, cover))
     path = figures_dir / "time_vs_ratio.png"
-    figures.time_vs_ratio(family_points(records, units), path,
-                          "Exp.7 mean planning time vs A*-reference ratio, per map family")
+    figures.time_vs_ratio(family_points(records, units), path, title)
     return tables, [path]
+
+
+def analyze_exp7(records: pd.DataFrame, settings: Settings,
+                 figures_dir: Path) -> tuple[list[Table], list[Path]]:
+    """Table S1, its paper comparison, and the time-vs-ratio figure."""
+    return _analyze(records, settings, figures_dir, True,
+                    "Exp.7 mean planning time vs A*-reference ratio, per map family")
+
+
+def analyze_compare(records: pd.DataFrame, settings: Settings,
+                    figures_dir: Path) -> tuple[list[Table], list[Path]]:
+    """Table S1's per-algorithm comparison for any set of planners (e.g. plug-ins) on any
+    maps, without the paper's numbers: `analysis: compare` in a definition."""
+    return _analyze(records, settings, figures_dir, False,
+                    "Mean planning time vs A*-reference ratio, per map family")

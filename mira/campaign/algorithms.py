@@ -1,23 +1,32 @@
 """The algorithms of an experiment definition: entries, parameter overrides and their checks.
 
-An entry is `name` or `{name, profile, overrides}`; a condition's per-algorithm overrides merge
-into the entries it runs. Each distinct configuration is built once while the file loads, so an
-unknown parameter or a value of the wrong kind fails naming its field; the value an override
-replaces comes from the planner registry (`parameter_default`).
+An entry is `name` or `{name, profile, overrides}`; a plug-in entry adds `entry: "pkg.mod:Class"`
+(importable from the definition's folder too) or `command: [program, args...]` (run in the
+definition's folder; `honours_ceiling: true` when a node ceiling binds it). A condition's
+per-algorithm overrides merge into the entries it runs. Each distinct configuration is built
+once while the file loads, so an unknown parameter or a value of the wrong kind fails naming
+its field; the value an override replaces comes from the planner registry
+(`parameter_default`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import shlex
 from dataclasses import dataclass, field
 from typing import Any
 
 from mira.campaign.checks import _at, _Ctx, _is_int, _items, _mapping, _show, _unique
 from mira.campaign.spec import canonical_overrides
-from mira.planners.registry import get_spec, make_planner, parameter_default
+from mira.planners.registry import (
+    get_spec,
+    make_planner,
+    parameter_default,
+    register_plugin,
+)
 
-_ALGORITHM_KEYS = ("name", "profile", "overrides")
+_ALGORITHM_KEYS = ("name", "profile", "overrides", "entry", "command", "honours_ceiling")
 
 
 @dataclass(frozen=True)
@@ -27,6 +36,8 @@ class AlgorithmEntry:
     name: str
     profile: str
     overrides: dict = field(default_factory=dict)
+    plugin: str = ""
+    """A plug-in's identity token (RunSpec.plugin); empty for a built-in planner."""
 
     @property
     def overrides_json(self) -> str:
@@ -57,20 +68,62 @@ def _overrides(ctx: _Ctx, value: Any, where: str) -> dict:
     return {k: _json_value(ctx, v, _at(where, k)) for k, v in value.items()}
 
 
+def _command_argv(ctx: _Ctx, value: Any, where: str) -> list[str]:
+    """A command: a non-empty list of strings (or one string, split like a shell would)."""
+    if isinstance(value, str):
+        value = shlex.split(value)
+    if not isinstance(value, list) or not value or not all(
+            isinstance(v, str) and v for v in value):
+        ctx.fail(where, f"must be a program and its arguments, e.g. [\"./my_planner\", "
+                        f"\"--flag\"], got {_show(value)}")
+    return value
+
+
+def _register_plugin(ctx: _Ctx, doc: dict, where: str) -> None:
+    """Load the plug-in an entry names (`entry` or `command`) under its `name`."""
+    if "entry" in doc and "command" in doc:
+        ctx.fail(where, "give either entry (module:Class) or command, not both")
+    if "honours_ceiling" in doc and "command" not in doc:
+        ctx.fail(_at(where, "honours_ceiling"), "only for a command (a plug-in class declares "
+                                                "it as a class attribute)")
+    name = doc["name"]
+    if "entry" in doc:
+        if not isinstance(doc["entry"], str):
+            ctx.fail(_at(where, "entry"), f"must be module:Class, got {_show(doc['entry'])}")
+        ctx.wrap(_at(where, "entry"), lambda: register_plugin(
+            name, entry=doc["entry"], base_dir=ctx.path.parent))
+    else:
+        argv = _command_argv(ctx, doc["command"], _at(where, "command"))
+        flag = doc.get("honours_ceiling", False)
+        if not isinstance(flag, bool):
+            ctx.fail(_at(where, "honours_ceiling"), f"must be true or false, got {_show(flag)}")
+        ctx.wrap(_at(where, "command"), lambda: register_plugin(
+            name, command=argv, honours_ceiling=flag, base_dir=ctx.path.parent))
+    token = get_spec(name).plugin.token
+    if ctx.plugins.setdefault(name, token) != token:
+        ctx.fail(where, f"plug-in name '{name}' names another plug-in earlier in this file")
+
+
 def _parse_entry(ctx: _Ctx, value: Any, where: str) -> AlgorithmEntry:
-    """`name` or `{name, profile, overrides}`; the name and profile must be registered."""
+    """`name` or `{name, profile, overrides}` (a plug-in: plus `entry` or `command`); the name
+    and profile must be registered."""
     doc = _mapping(ctx, value, where, _ALGORITHM_KEYS, ("name",)) if isinstance(value, dict) \
         else {"name": value}
     name_where = _at(where, "name") if isinstance(value, dict) else where
     if not isinstance(doc["name"], str):
         ctx.fail(name_where, f"must be an algorithm name, got {_show(doc['name'])}")
+    if "entry" in doc or "command" in doc:
+        _register_plugin(ctx, doc, where)
+    elif "honours_ceiling" in doc:
+        ctx.fail(_at(where, "honours_ceiling"), "only for a command")
     spec = ctx.wrap(name_where, lambda: get_spec(doc["name"]))
     profile = doc.get("profile", spec.profile)
     if profile not in spec.profiles:
         ctx.fail(_at(where, "profile"), f"unknown profile {_show(profile)} for algorithm "
                                         f"'{spec.name}' (choose from: {', '.join(spec.profiles)})")
     return AlgorithmEntry(spec.name, profile, _overrides(ctx, doc.get("overrides"),
-                                                         _at(where, "overrides")))
+                                                         _at(where, "overrides")),
+                          spec.plugin.token if spec.plugin is not None else "")
 
 
 def _parse_entries(ctx: _Ctx, value: Any, where: str) -> tuple[AlgorithmEntry, ...]:

@@ -29,6 +29,8 @@ class _Ctx:
         self.file = str(path)
         self.checked: set[tuple[str, str, str]] = set()
         self.defaults: dict[tuple[str, str], Any] = {}
+        self.plugins: dict[str, str] = {}
+        """Plug-ins this file loaded: name -> identity token."""
         self.limits = LIMITS  # the definition's `limits:` replace it once parsed
 
     def fail(self, where: str, msg: str) -> NoReturn:

@@ -58,7 +58,7 @@ def _condition_runs(defn: Definition, cond: Condition,
                     mission_id=mis.mission_id, algorithm=e.name, profile=e.profile, seed=s,
                     node_ceiling=ceiling, overrides=ovr, sequence=defn.sequence.kind,
                     epochs=defn.sequence.epochs, closure=cond.closure,
-                    closure_before_leg=cond.closure_before_leg)
+                    closure_before_leg=cond.closure_before_leg, plugin=e.plugin)
             for e, ceiling, ovr in configs for s in cond.seeds)
     return runs, records
 

@@ -117,13 +117,18 @@ class RunSpec:
     closure: str | None = None
     """Exp.5: the closure event of the map applied before leg `closure_before_leg` (0-based)."""
     closure_before_leg: int | None = None
+    plugin: str = ""
+    """A plug-in planner's identity (`PluginRef.token`: kind, target, version) as canonical
+    JSON; empty for a built-in planner."""
 
     @property
     def run_key(self) -> str:
         """Stable hash of the identifying fields (profile included: Exp.5's methods differ
-        only by profile; overrides included: Exp.8's levels differ only by them)."""
-        return stable_key(self.experiment, self.condition, self.map_id, self.mission_id,
-                          self.algorithm, self.profile, self.overrides, self.seed)
+        only by profile; overrides included: Exp.8's levels differ only by them; a plug-in's
+        identity, version included, only when there is one, so built-in keys never change)."""
+        fields = (self.experiment, self.condition, self.map_id, self.mission_id,
+                  self.algorithm, self.profile, self.overrides, self.seed)
+        return stable_key(*fields, self.plugin) if self.plugin else stable_key(*fields)
 
     def rng(self):
         """The run's own random generator, from the run key fields only."""

@@ -182,8 +182,10 @@ class Init:
 
 def _sources(source: Path) -> list[Path]:
     """Every file to copy, relative to `source`: experiments/*.yaml and README.md,
-    manifests/README.md and every manifest folder's files."""
+    manifests/README.md, every manifest folder's files and the example plug-ins
+    (examples/*.py, which experiments/plugins.yaml names)."""
     out = [Path("experiments") / p.name for p in sorted((source / "experiments").glob("*.yaml"))]
+    out += [Path("examples") / p.name for p in sorted((source / "examples").glob("*.py"))]
     out.append(Path("experiments") / "README.md")
     out.append(Path("manifests") / "README.md")
     for folder in sorted(p for p in (source / "manifests").iterdir() if p.is_dir()):

@@ -107,6 +107,7 @@ def run_cmd(
     """Run an experiment's keys in parallel (resumes: recorded keys are skipped).
 
     SIGTERM, like Ctrl-C, writes the records already computed before exiting (code 143)."""
+    from mira.campaign.definition import experiment_path
     from mira.run.campaign import SIGTERM_EXIT_CODE, RunTerminated, run_campaign
     from mira.run.store import check_results_folder
     from mira.workspace import ensure_manifest
@@ -120,17 +121,13 @@ def run_cmd(
         raise InputError(f"--limit {limit}: must be at least 1 (leave it out to run every "
                          "pending key)")
     algs = [a.strip() for a in algorithms.split(",") if a.strip()] if algorithms else None
-    if algs:
-        from mira.planners.registry import get_spec
-
-        for a in algs:
-            get_spec(a)
     check_results_folder(results_dir)  # before freezing: a file there fails fast
     manifest = ensure_manifest(experiment, experiments_dir, manifests_dir)
     try:
         summary = run_campaign(manifest, results_dir, jobs=jobs, backend=backend,
                                address=address, limit=limit, algorithms=algs,
-                               retry_errors=retry_errors, progress=True, measure_memory=memory)
+                               retry_errors=retry_errors, progress=True, measure_memory=memory,
+                               plugin_dir=experiment_path(experiment, experiments_dir).parent)
     except RunTerminated:
         typer.echo(f"mira run: terminated by SIGTERM; the records computed so far are written, "
                    f"`mira run {manifest.experiment}` resumes", err=True)
@@ -166,19 +163,26 @@ def analyze_cmd(
 
 
 @app.command("repair")
-def repair_cmd(experiment: ExpArg, results_dir: ResultsDirOpt = Path("results")) -> None:
-    """Move unreadable or foreign record part files into results/EXP/quarantine/ (kept, never
-    deleted; readable parts untouched), so `mira run EXP` resumes and reruns their keys."""
+def repair_cmd(experiment: ExpArg, results_dir: ResultsDirOpt = Path("results"),
+               manifests_dir: ManifestsDirOpt = Path("manifests")) -> None:
+    """Move unreadable or foreign record part files into results/EXP/quarantine/, and records
+    of run keys the frozen manifest no longer has (e.g. a plug-in's previous version) into
+    results/EXP/superseded/ (kept, never deleted; readable parts untouched), so `mira run EXP`
+    resumes and reruns their keys."""
     from mira.workspace import repair_results
 
-    rep = repair_results(experiment, results_dir)
+    rep = repair_results(experiment, results_dir, manifests_dir)
     for src, dest, why in rep.moved:
         typer.echo(f"quarantined {src} -> {dest} ({why})")
-    if not rep.moved:
+    if rep.superseded:
+        typer.echo(f"moved {rep.superseded} record(s) of run keys not in the manifest to "
+                   f"{rep.superseded_file} (kept, not analysed)")
+    if not rep.moved and not rep.superseded:
         typer.echo(f"nothing to repair: {rep.kept} part file(s) in {rep.records_dir} are "
                    "readable")
         return
-    opt = "" if results_dir == Path("results") else f" --results-dir {results_dir}"
-    typer.echo(f"moved {len(rep.moved)} part file(s) to {rep.quarantine_dir}/ (kept, nothing "
-               f"deleted); {rep.kept} readable part file(s) untouched; `mira run "
-               f"{Path(experiment).stem}{opt}` reruns their keys")
+    if rep.moved:
+        opt = "" if results_dir == Path("results") else f" --results-dir {results_dir}"
+        typer.echo(f"moved {len(rep.moved)} part file(s) to {rep.quarantine_dir}/ (kept, "
+                   f"nothing deleted); {rep.kept} readable part file(s) untouched; `mira run "
+                   f"{Path(experiment).stem}{opt}` reruns their keys")

@@ -20,12 +20,45 @@ from mira.errors import InputError
 
 @app.command("algorithms")
 def algorithms() -> None:
-    """List every registered planner with a one-line description."""
-    from mira.planners.registry import REGISTRY
+    """List every planner: the built-ins, then the plug-ins installed packages register
+    (entry-point group `mira.planners`), each with where it comes from."""
+    from mira.planners.registry import REGISTRY, installed_plugins
 
     for spec in REGISTRY.values():
         extra = f" [profiles: {', '.join(spec.profiles)}]" if len(spec.profiles) > 1 else ""
         typer.echo(f"{spec.name:26s} {spec.description}{extra}")
+    plugins = installed_plugins()
+    if plugins:
+        typer.echo("\ninstalled plug-ins (entry points, group mira.planners):")
+    for name, spec in plugins.items():
+        if isinstance(spec, InputError):
+            typer.echo(f"{name:26s} not loadable: {spec}")
+        else:
+            typer.echo(f"{name:26s} {spec.description}\n{'':26s} from: {spec.source}")
+
+
+def _plugin_algorithm(algorithm: str, command: str | None) -> str:
+    """The algorithm name `mira plan` runs: a registered one, a `module:Class` plug-in
+    (importable from the current folder too) or an external program (`--command`)."""
+    import shlex
+
+    from mira.planners.plugins import is_entry_target
+    from mira.planners.registry import get_spec, register_plugin
+
+    if command is not None:
+        if algorithm != "astar":
+            raise InputError("give either --algorithm or --command, not both")
+        argv = shlex.split(command)
+        if not argv:
+            raise InputError("--command: must name a program, e.g. --command './my_planner'")
+        name = Path(argv[0]).name
+        register_plugin(name, command=argv, base_dir=Path.cwd())
+        return name
+    if is_entry_target(algorithm):
+        register_plugin(algorithm, entry=algorithm, base_dir=Path.cwd())
+        return algorithm
+    get_spec(algorithm)
+    return algorithm
 
 
 @app.command("plan")
@@ -33,8 +66,12 @@ def plan(
     map_path: MapArg,
     poses: Annotated[str, typer.Option(help='Ordered poses "r,c;r,c;..." (q0 first).',
                                        show_default=False)],
-    algorithm: Annotated[str, typer.Option("--algorithm", "-a",
-                                           help="Planner (see `mira algorithms`).")] = "astar",
+    algorithm: Annotated[str, typer.Option(
+        "--algorithm", "-a", help="Planner (see `mira algorithms`), or a plug-in class "
+        "module:Class (importable from the current folder).")] = "astar",
+    command: Annotated[str | None, typer.Option(
+        help='An external planner program speaking JSON Lines (docs/planner-protocol.md), '
+             'e.g. "./my_planner --flag"; run in the current folder.')] = None,
     profile: Annotated[str | None, typer.Option(
         help="Planner profile (default: the algorithm's first).")] = None,
     seed: Annotated[int, typer.Option(help="Planner seed.")] = 0,
@@ -61,6 +98,7 @@ def plan(
 
     require_suffix(out, (".json",), "--out")
     require_suffix(plot, (".png",), "--plot")
+    algorithm = _plugin_algorithm(algorithm, command)
     get_spec(algorithm).factory(profile)
     if ceiling is not None and ceiling < 1:
         raise InputError(f"--ceiling {ceiling}: must be a positive number of nodes")

@@ -163,6 +163,9 @@ def planning_call(grid: OccupancyGrid, algorithm: str, *, profile: str | None = 
     copy of `grid`; the ceiling is dropped for ceiling-exempt planners."""
     spec = get_spec(algorithm)
     planner = spec.factory(profile, overrides)
+    prepare = getattr(planner, "prepare", None)
+    if callable(prepare):  # e.g. an external program's start-up, like warm_up(): untimed
+        prepare()
     node_ceiling = spec.bound_ceiling(node_ceiling)
     if node_ceiling is not None and node_ceiling > grid.free_count:
         raise InputError(f"node ceiling {node_ceiling:,d} is more than the map's "

@@ -1,4 +1,10 @@
-"""The planner registry: the one place that maps algorithm names (and profiles) to planners."""
+"""The planner registry: the one place that maps algorithm names (and profiles) to planners.
+
+The built-in planners are listed here; plug-ins (`mira.planners.plugins`) join at run time: a
+class named `module:Class`, an installed package's entry point in the group `mira.planners`
+(looked up by name on first use), or an external program over JSON Lines. A plug-in cannot
+take a built-in's name.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +12,7 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 
 from mira.errors import InputError
 from mira.planners.astar import AStarPlanner
@@ -15,6 +22,18 @@ from mira.planners.iapf import IAPFPlanner
 from mira.planners.le_hg_prm import LE_HG_PRM_PROFILES, LEHGPRMPlanner
 from mira.planners.mira_prm.config import VARIANTS
 from mira.planners.mira_prm.planner import MiraPRMPlanner
+from mira.planners.plugins import (
+    KIND_COMMAND,
+    KIND_ENTRY,
+    KIND_ENTRY_POINT,
+    PluginRef,
+    class_version,
+    command_ref,
+    entry_point_source,
+    entry_points,
+    load_class,
+    load_entry_point,
+)
 from mira.planners.prm import PRMPlanner, PRMRebuildPlanner
 from mira.planners.rrt import MMDRRTPlanner, RRTPlanner, RRTStarParams, RRTStarPlanner
 
@@ -34,6 +53,10 @@ class PlannerSpec:
     name: str
     description: str
     profiles: dict[str, Callable[[], Planner]]
+    plugin: PluginRef | None = None
+    """A plug-in's identity (None for a built-in planner)."""
+    source: str = "built-in"
+    """Where the planner comes from (`mira algorithms`)."""
 
     @property
     def profile(self) -> str:
@@ -48,7 +71,10 @@ class PlannerSpec:
     @property
     def honours_ceiling(self) -> bool:
         """True for the roadmap planners a resident-node ceiling binds (PRM family, MIRA-PRM);
-        the others are ceiling-exempt and record no ceiling."""
+        the others are ceiling-exempt and record no ceiling. An external program's is
+        declared in its definition entry (`honours_ceiling`), since it has no class."""
+        if self.plugin is not None and self.plugin.honours_ceiling is not None:
+            return self.plugin.honours_ceiling
         return bool(self.planner_class.honours_ceiling)
 
     def bound_ceiling(self, ceiling: int | None) -> int | None:
@@ -71,6 +97,8 @@ class PlannerSpec:
                              f"(choose from: {', '.join(self.profiles)})") from None
         planner = make()
         planner.profile = profile
+        if self.plugin is not None:
+            planner.name = self.name
         if overrides:
             apply_overrides(planner, overrides, self.name)
         return planner
@@ -174,27 +202,126 @@ _SPECS: list[PlannerSpec] = [
 ]
 
 REGISTRY: dict[str, PlannerSpec] = {spec.name: spec for spec in _SPECS}
+"""The built-in planners."""
+_PLUGINS: dict[str, PlannerSpec] = {}
+"""Plug-ins loaded in this process, by name."""
 
 
 def algorithm_names() -> list[str]:
-    """Registered algorithm names, in registry order."""
-    return list(REGISTRY)
+    """Registered algorithm names: built-ins in registry order, then loaded plug-ins."""
+    return [*REGISTRY, *(n for n in _PLUGINS if n not in REGISTRY)]
+
+
+def _class_spec(name: str, ref_kind: str, target: str, loaded, source: str) -> PlannerSpec:
+    ref = PluginRef(ref_kind, target, class_version(loaded.cls))
+    return PlannerSpec(name, loaded.description, loaded.profiles, plugin=ref,
+                       source=f"{source} ({ref.version})")
+
+
+def _command_spec(name: str, ref: PluginRef, cwd: Path) -> PlannerSpec:
+    from mira.planners.command import CommandPlanner
+
+    argv = ref.argv
+
+    def make() -> Planner:
+        return CommandPlanner(name, argv, cwd, honours_ceiling=bool(ref.honours_ceiling))
+
+    return PlannerSpec(name, f"external program over JSON Lines: {' '.join(argv)}",
+                       {DEFAULT_PROFILE: make}, plugin=ref,
+                       source=f"command in {cwd} ({ref.version})")
+
+
+def _entry_point_spec(name: str) -> PlannerSpec | None:
+    ep = entry_points().get(name)
+    if ep is None:
+        return None
+    return _class_spec(name, KIND_ENTRY_POINT, ep.value, load_entry_point(ep),
+                       entry_point_source(ep))
+
+
+def _check_plugin_name(name: str) -> None:
+    if not isinstance(name, str) or not name.strip():
+        raise InputError("a plug-in planner needs a name")
+    if name in REGISTRY:
+        raise InputError(f"'{name}' is a built-in algorithm: give the plug-in another name")
+
+
+def register_plugin(name: str, *, entry: str | None = None,
+                    command: list[str] | None = None, honours_ceiling: bool = False,
+                    base_dir: Path | str = ".") -> PlannerSpec:
+    """Load a plug-in (a `module:Class` entry, importable from `base_dir` too, or a command run
+    in `base_dir`) and register it under `name` in this process; InputError saying why not."""
+    _check_plugin_name(name)
+    if (entry is None) == (command is None):
+        raise InputError(f"plug-in '{name}': give exactly one of entry (module:Class) and "
+                         "command")
+    base = Path(base_dir).resolve()
+    if entry is not None:
+        spec = _class_spec(name, KIND_ENTRY, entry, load_class(entry, base), f"{entry}")
+    else:
+        spec = _command_spec(name, command_ref(command, base, honours_ceiling), base)
+    _PLUGINS[name] = spec
+    return spec
+
+
+def activate_plugin(name: str, token: str, base_dir: Path | str = ".") -> PlannerSpec:
+    """Make the plug-in a run key names available in this process (a worker's first run of
+    it), refusing one whose code changed since its manifest was frozen (a new version)."""
+    spec = _PLUGINS.get(name)
+    if spec is not None and spec.plugin is not None and spec.plugin.token == token:
+        return spec
+    _check_plugin_name(name)
+    ref = PluginRef.from_token(token)
+    if ref.kind == KIND_ENTRY:
+        spec = register_plugin(name, entry=ref.target, base_dir=base_dir)
+    elif ref.kind == KIND_COMMAND:
+        spec = register_plugin(name, command=ref.argv, honours_ceiling=bool(ref.honours_ceiling),
+                               base_dir=base_dir)
+    elif ref.kind == KIND_ENTRY_POINT:
+        spec = _entry_point_spec(name)
+        if spec is None or spec.plugin is None or spec.plugin.target != ref.target:
+            raise InputError(f"algorithm '{name}': no installed entry point {ref.target} in "
+                             f"group mira.planners (is its package installed?)")
+        _PLUGINS[name] = spec
+    else:
+        raise InputError(f"algorithm '{name}': unknown plug-in kind '{ref.kind}'")
+    if spec.plugin.version != ref.version:
+        raise InputError(f"algorithm '{name}': the plug-in is now {spec.plugin.version} but its "
+                         f"runs were frozen with {ref.version}; freeze the experiment again "
+                         "(`mira freeze EXP`) so the new version gets its own run keys")
+    return spec
 
 
 def get_spec(name: str) -> PlannerSpec:
-    """Look up an algorithm; InputError listing the choices when unknown."""
-    try:
-        return REGISTRY[name]
-    except KeyError:
-        raise InputError(
-            f"unknown algorithm '{name}' (choose from: {', '.join(algorithm_names())})"
-        ) from None
+    """Look up an algorithm (built-in, loaded plug-in, or installed entry point); InputError
+    listing the choices when unknown."""
+    spec = REGISTRY.get(name) or _PLUGINS.get(name)
+    if spec is not None:
+        return spec
+    spec = _entry_point_spec(name) if isinstance(name, str) else None
+    if spec is not None:
+        _PLUGINS[name] = spec
+        return spec
+    choices = [*algorithm_names(), *(n for n in entry_points() if n not in _PLUGINS)]
+    raise InputError(f"unknown algorithm '{name}' (choose from: {', '.join(choices)}; or a "
+                     "plug-in: module:Class, or a command)")
+
+
+def installed_plugins() -> dict[str, PlannerSpec | InputError]:
+    """Every installed entry-point planner, loaded, or the error that loading it gave."""
+    out: dict[str, PlannerSpec | InputError] = {}
+    for name in sorted(entry_points()):
+        try:
+            out[name] = get_spec(name)
+        except InputError as exc:
+            out[name] = exc
+    return out
 
 
 def bound_ceiling(name: str, ceiling: int | None) -> int | None:
     """`PlannerSpec.bound_ceiling` by name; an unknown name keeps the ceiling (so a record of
     an algorithm no longer registered still says what it was run with)."""
-    spec = REGISTRY.get(name)
+    spec = REGISTRY.get(name) or _PLUGINS.get(name)
     return ceiling if spec is None else spec.bound_ceiling(ceiling)
 
 

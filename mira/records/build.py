@@ -53,7 +53,7 @@ def _identity(run: RunSpec, info: RunInfo, node_ceiling: int | None) -> dict:
         "profile": run.profile, "seed": int(run.seed), "node_ceiling": node_ceiling,
         "overrides": run.overrides, "sequence": run.sequence, "epochs": int(run.epochs),
         "closure": run.closure, "closure_before_leg": run.closure_before_leg,
-        "n_legs": info.n_legs,
+        "n_legs": info.n_legs, "plugin": run.plugin or None,
     }
 
 

@@ -34,6 +34,9 @@ _IDENTITY = [
     _f("profile", _STR, False), _f("seed", _I64, False), _f("node_ceiling", _I64),
     _f("overrides", _STR, False), _f("sequence", _STR, False), _f("epochs", _I32, False),
     _f("closure", _STR), _f("closure_before_leg", _I32), _f("n_legs", _I32),
+    # plugin: a plug-in planner's identity, canonical JSON {"kind", "target", "version", ...}
+    # (the run key includes it); null for the built-in planners.
+    _f("plugin", _STR),
 ]
 _OUTCOME = [
     _f("status", _STR, False), _f("failure_reason", _STR), _f("validated", _BOOL, False),

@@ -46,7 +46,7 @@ from mira.errors import InputError
 from mira.planners.base import STATUS_ERROR
 from mira.records.io import require_usable_results
 from mira.run.backends import Pool, parallel_backend
-from mira.run.one import failed_record
+from mira.run.one import check_plugins, failed_record
 from mira.run.progress import Progress
 from mira.run.store import (
     BATCH_SIZE,
@@ -241,10 +241,11 @@ def _consume(results: Any, on_records: Any) -> None:
 
 def _stream(manifest: Manifest, todo: list[RunSpec], *, jobs: int, backend: str,
             address: str | None, chunk_size: int | None, measure_memory: bool,
-            sink: PartWriter, bar: Progress, notes: list[str]) -> _Stream:
+            sink: PartWriter, bar: Progress, notes: list[str],
+            plugin_dir: Path | None = None) -> _Stream:
     """Execute `todo` in parallel, writing records as they arrive."""
     out = _Stream()
-    factory = TaskFactory(manifest, measure_memory)
+    factory = TaskFactory(manifest, measure_memory, plugin_dir)
 
     def note(text: str) -> None:
         notes.append(text)
@@ -315,8 +316,13 @@ def run_campaign(manifest: Manifest | str | Path, results_dir: str | Path, *, jo
                  backend: str = "loky", address: str | None = None, limit: int | None = None,
                  algorithms: Sequence[str] | None = None, retry_errors: bool = False,
                  progress: bool = True, batch_size: int = BATCH_SIZE,
-                 chunk_size: int | None = None, measure_memory: bool = True) -> RunSummary:
+                 chunk_size: int | None = None, measure_memory: bool = True,
+                 plugin_dir: str | Path | None = None) -> RunSummary:
     """Run every not-yet-recorded key of a manifest in parallel, resuming what is on disk.
+
+    `plugin_dir`: the definition's folder, where plug-in modules are imported from and
+    external planner programs run (default: the current folder); every plug-in the pending
+    runs name is loaded and version-checked here first (InputError before anything runs).
 
     `jobs`: workers (negative: every CPU), capped at the CPUs available and the runs pending
     (a Dask cluster: at the runs pending). `chunk_size`: runs per task (default 1).
@@ -337,6 +343,8 @@ def run_campaign(manifest: Manifest | str | Path, results_dir: str | Path, *, jo
         retried = drop_rows(out_dir, supersede, on_disk) if supersede else 0
         sink = PartWriter(out_dir, batch_size)
         bar = Progress(f"mira run {manifest.experiment}", len(todo), progress)
+        plugin_dir = Path(plugin_dir or ".").resolve()
+        check_plugins(selected, plugin_dir)  # a changed plug-in fails even with nothing pending
         stream = _Stream()
         with sigterm_as_interrupt():
             try:
@@ -345,7 +353,7 @@ def run_campaign(manifest: Manifest | str | Path, results_dir: str | Path, *, jo
                     stream = _stream(manifest, todo, jobs=jobs, backend=backend,
                                      address=address, chunk_size=chunk_size,
                                      measure_memory=measure_memory, sink=sink, bar=bar,
-                                     notes=notes)
+                                     notes=notes, plugin_dir=plugin_dir)
             finally:
                 try:
                     sink.close()

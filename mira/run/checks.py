@@ -99,7 +99,8 @@ def _key_problems(expected: dict[str, RunSpec], rows: list[dict]) -> list[str]:
                         f"{_listed(dup)}")
     if unknown:
         problems.append(f"unknown: {len(unknown)} recorded run key(s) are not in the manifest: "
-                        f"{_listed(unknown)}")
+                        f"{_listed(unknown)} (an older manifest's, e.g. a plug-in's previous "
+                        "version? `mira repair EXP` moves them to results/EXP/superseded/)")
     return problems
 
 

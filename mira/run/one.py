@@ -29,7 +29,7 @@ from mira.errors import InputError
 from mira.evaluate.mission import evaluate_mission, planning_call
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import MapUpdate
-from mira.planners.registry import bound_ceiling
+from mira.planners.registry import activate_plugin, bound_ceiling
 from mira.records.build import error_record, record_from_evaluation, utc_now
 from mira.records.schema import RunInfo
 from mira.util.provenance import provenance
@@ -101,6 +101,13 @@ def run_info(manifest: Any, run: RunSpec) -> RunInfo:
         n_targets=None if mission is None else int(mission.n_targets),
         n_legs=n_legs,
     )
+
+
+def check_plugins(runs: Sequence[RunSpec], plugin_dir: str | os.PathLike) -> None:
+    """Load every plug-in `runs` name, from `plugin_dir`: InputError before anything runs when
+    one is missing or its code changed since the manifest was frozen."""
+    for name, token in sorted({(r.algorithm, r.plugin) for r in runs if r.plugin}):
+        activate_plugin(name, token, plugin_dir)
 
 
 def recorded_ceiling(run: RunSpec) -> int | None:
@@ -215,6 +222,9 @@ def run_one(manifest: Manifest, run: RunSpec, measure_memory: bool = False) -> d
         proto: Protocol = manifest.protocol
         info = run_info(manifest, run)
         try:
+            if run.plugin:
+                activate_plugin(run.algorithm, run.plugin, getattr(manifest, "plugin_dir", None)
+                                or ".")
             fmap, poses, updates = run_inputs(manifest, run)
             poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
             probe = RssProbe() if measure_memory else None

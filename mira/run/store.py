@@ -189,6 +189,33 @@ def drop_rows(out_dir: Path, keys: set[str], on_disk: dict[str, list[tuple[Path,
     return removed
 
 
+SUPERSEDED_DIR = "superseded"
+"""`results/EXP/superseded/`: records of run keys the current manifest no longer has."""
+
+
+def supersede_rows(out_dir: Path, known: set[str]) -> tuple[int, Path | None]:
+    """Move the rows whose run key is not in `known` (an older manifest's, e.g. a plug-in's
+    previous version) into one part file under results/EXP/superseded/; the file is written
+    before the rows are removed, so a crash can leave a copy but never lose one. Returns
+    (rows moved, the file or None)."""
+    on_disk = scan_keys(out_dir)
+    unknown = {k for k in on_disk if k not in known}
+    if not unknown:
+        return 0, None
+    value_set = pa.array(sorted(unknown))
+    paths = sorted({p for k in unknown for p, _ in on_disk[k]})
+    parts = [pq.read_table(p) for p in paths]
+    table = pa.concat_tables([t.filter(pc.is_in(t.column("run_key"), value_set=value_set))
+                              for t in parts], promote_options="default")
+    dest_dir = out_dir.parent / SUPERSEDED_DIR
+    dest_dir.mkdir(exist_ok=True)
+    taken = [int(m.group(1)) for p in dest_dir.iterdir() if (m := _PART_RE.match(p.name))]
+    dest = dest_dir / f"part-{max(taken, default=0) + 1:06d}.parquet"
+    write_atomic(dest, lambda tmp: pq.write_table(table, tmp, **PART_WRITE_OPTIONS))
+    drop_rows(out_dir, unknown, on_disk)
+    return table.num_rows, dest
+
+
 class PartWriter:
     """Buffers records and writes them as numbered part files, atomically.
 

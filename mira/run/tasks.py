@@ -21,6 +21,7 @@ import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from mira.campaign.spec import Protocol, RunSpec
@@ -44,6 +45,8 @@ class RunContext:
     protocol: Protocol
     maps: dict
     missions: dict
+    plugin_dir: str | None = None
+    """Where the runs' plug-ins are imported from and their programs run (`activate_plugin`)."""
 
 
 @dataclass(frozen=True)
@@ -135,10 +138,12 @@ def _bare_map(fmap: Any) -> Any:
 class TaskFactory:
     """Builds tasks for runs of one manifest; each bare map is made once."""
 
-    def __init__(self, manifest: Any, measure_memory: bool = False) -> None:
+    def __init__(self, manifest: Any, measure_memory: bool = False,
+                 plugin_dir: str | Path | None = None) -> None:
         """Hooks come from this process's environment (`FaultHooks.from_env`)."""
         self.manifest = manifest
         self.measure_memory = measure_memory
+        self.plugin_dir = None if plugin_dir is None else str(plugin_dir)
         self.runner_pid = os.getpid()
         self.hooks = FaultHooks.from_env()
         self._maps: dict[str, Any] = {}
@@ -155,7 +160,8 @@ class TaskFactory:
         mission_ids = {r.mission_id for r in runs if r.mission_id in m.missions}
         return RunContext(experiment=m.experiment, protocol=m.protocol,
                           maps={k: self._map(k) for k in sorted(map_ids)},
-                          missions={k: m.missions[k] for k in sorted(mission_ids)})
+                          missions={k: m.missions[k] for k in sorted(mission_ids)},
+                          plugin_dir=self.plugin_dir)
 
     def task(self, runs: Sequence[RunSpec]) -> Task:
         """One task over `runs`."""

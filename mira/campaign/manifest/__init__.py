@@ -61,6 +61,7 @@ from mira.campaign.manifest.schema import (
     RUN_KEY,
     RUNS_FILE,
     RUNS_SCHEMA,
+    RUNS_SCHEMA_WITH_PLUGIN,
     SCHEMA,
     SCHEMAS,
     SEEDS,
@@ -81,7 +82,8 @@ __all__ = [
     "MANIFEST_FILE", "MAPS_FILE", "MAPS_SCHEMA", "MISSING_FILE", "MISSIONS_FILE",
     "MISSIONS_SCHEMA", "NOT_FROZEN", "NULLABLE", "POSE_BOUNDS", "POSE_CLOSURE", "POSE_COUNT",
     "POSE_OBSTACLE", "POSE_UNREACHABLE", "REGENERATED", "RUN_FIELDS", "RUN_KEY", "RUNS_FILE",
-    "RUNS_SCHEMA", "SCHEMA", "SCHEMAS", "SEEDS", "SELF_HASH_KEY", "TABLE_FILES", "UNIT_FIELDS",
+    "RUNS_SCHEMA", "RUNS_SCHEMA_WITH_PLUGIN", "SCHEMA", "SCHEMAS", "SEEDS", "SELF_HASH_KEY",
+    "TABLE_FILES", "UNIT_FIELDS",
     "UNKNOWN_REF", "WARNING", "FrozenMap", "FrozenMission", "Manifest", "Problem", "check_manifest",
     "deep_problems", "export_maps", "freeze", "load_manifest",
 ]

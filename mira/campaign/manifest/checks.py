@@ -268,6 +268,7 @@ def _design_key_problems(c: _Contents, design: Design) -> list[Problem]:
         if keys:
             problems.append(Problem(DESIGN, f"{c.path(RUNS_FILE)}: {len(keys)} run keys {what}: "
                                             f"{_few(sorted(keys))}"))
+    problems += _plugin_version_problems(c, design)
     changed = [s.map_id for s in design.maps
                if s.map_id in c.maps and c.maps[s.map_id].spec != _json_roundtrip(s)]
     changed += [s.mission_id for s in design.missions if _mission_changed(c, s)]
@@ -275,6 +276,18 @@ def _design_key_problems(c: _Contents, design: Design) -> list[Problem]:
         problems.append(Problem(DESIGN, f"{c.directory}: maps or missions changed since "
                                         f"freezing: {_few(changed)}"))
     return problems
+
+
+def _plugin_version_problems(c: _Contents, design: Design) -> list[Problem]:
+    """Plug-ins whose identity (version) differs between the manifest and the design."""
+    frozen = {(r.algorithm, r.plugin) for r in c.runs if r.plugin}
+    now = {(r.algorithm, r.plugin) for r in design.runs if r.plugin}
+    names = sorted({n for n, _ in frozen ^ now})
+    if not names:
+        return []
+    return [Problem(DESIGN, f"{c.path(RUNS_FILE)}: plug-in {', '.join(names)} changed since "
+                            "freezing (a new version has new run keys): freeze the experiment "
+                            "again")]
 
 
 def _json_roundtrip(spec: MapSpec) -> MapSpec:

@@ -25,8 +25,8 @@ from mira.campaign.manifest.schema import (
     GENERATOR_VERSION,
     MAPS_SCHEMA,
     MISSIONS_SCHEMA,
-    RUN_FIELDS,
     RUNS_SCHEMA,
+    RUNS_SCHEMA_WITH_PLUGIN,
     SELF_HASH_KEY,
     FrozenMap,
     FrozenMission,
@@ -85,9 +85,11 @@ def _missions_table(specs: Iterable[MissionSpec], missions: Mapping[str, FrozenM
 def _runs_table(runs: tuple[RunSpec, ...], keys: list[str]) -> pa.Table:
     """The runs table, built column by column (Exp.1 has 50,400 rows)."""
     cols: dict[str, list] = {"run_key": keys}
-    for name in RUN_FIELDS:
+    with_plugin = any(r.plugin for r in runs)
+    schema = RUNS_SCHEMA_WITH_PLUGIN if with_plugin else RUNS_SCHEMA
+    for name in schema.names[1:]:
         cols[name] = [getattr(r, name) for r in runs]
-    return pa.Table.from_pydict(cols, schema=RUNS_SCHEMA)
+    return pa.Table.from_pydict(cols, schema=schema)
 
 
 def _parquet_bytes(table: pa.Table) -> bytes:

@@ -30,8 +30,10 @@ from mira.campaign.manifest.schema import (
     MISSIONS_FILE,
     NOT_FROZEN,
     NULLABLE,
+    PLUGIN_FIELD,
     RUN_FIELDS,
     RUNS_FILE,
+    RUNS_SCHEMA_WITH_PLUGIN,
     SCHEMA,
     SCHEMAS,
     SELF_HASH_KEY,
@@ -211,6 +213,8 @@ def _read_tables(directory: Path, problems: list[Problem]) -> dict[str, pa.Table
         try:
             table = pq.read_table(path)
             table.validate(full=True)   # e.g. invalid UTF-8 in a string column
+            if name == RUNS_FILE and PLUGIN_FIELD.name in table.schema.names:
+                schema = RUNS_SCHEMA_WITH_PLUGIN
             found = _schema_problems(path, table, schema)
         except (pa.ArrowException, OSError, ValueError) as exc:
             problems.append(Problem(MALFORMED, f"{path}: not a readable Parquet file ({exc})"))
@@ -326,5 +330,6 @@ def _decode_missions(path: Path, table: pa.Table,
 
 def _decode_runs(table: pa.Table) -> tuple[RunSpec, ...]:
     """RunSpecs from the runs table, column by column."""
-    cols = [table.column(name).to_pylist() for name in RUN_FIELDS]
+    names = [n for n in RUN_FIELDS if n in table.schema.names]  # `plugin` (last) is optional
+    cols = [table.column(name).to_pylist() for name in names]
     return tuple(RunSpec(*values) for values in zip(*cols, strict=True))

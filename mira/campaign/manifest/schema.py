@@ -73,8 +73,13 @@ RUNS_SCHEMA = pa.schema([
 ])
 SCHEMAS: dict[str, pa.Schema] = {MAPS_FILE: MAPS_SCHEMA, MISSIONS_FILE: MISSIONS_SCHEMA,
                                  RUNS_FILE: RUNS_SCHEMA}
+PLUGIN_FIELD = pa.field("plugin", pa.string())
+"""The runs table's optional column: written only when a run names a plug-in planner, so the
+manifests of built-in planners keep their bytes (and hashes)."""
+RUNS_SCHEMA_WITH_PLUGIN = RUNS_SCHEMA.append(PLUGIN_FIELD)
 NULLABLE = frozenset({"resolution", "node_ceiling", "closure", "closure_before_leg"})
 RUN_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(RunSpec))
+"""Every RunSpec field, in order (the runs table holds them all; `plugin` only if used)."""
 UNIT_FIELDS = ("map_id", "mission_id", "algorithm", "profile", "condition")
 """A seed-aggregation unit: the seeds of one configuration on one mission."""
 
