@@ -28,8 +28,10 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = REPO / "mira"
 
-EXTRA_ONLY = {"distributed": "dask"}
-"""Third-party modules that only an extra provides -> that extra (imported behind a guard)."""
+EXTRA_ONLY = {"distributed": ("dask", {"mira/run/backends.py"}),
+              "ompl": ("ompl", {"mira/planners/ompl_adapter.py"})}
+"""Third-party modules that only an extra provides -> (that extra, the only files importing
+it, behind a guard)."""
 
 COPY_IGNORE = shutil.ignore_patterns(".git", ".venv", "results", "build", "dist", "*.egg-info",
                                      "__pycache__", "*.pyc", "*.nbi", "*.nbc", ".pytest_cache",
@@ -77,9 +79,9 @@ def test_dependencies_cover_every_third_party_import():
     assert {"numpy", "statsmodels", "typer"} <= set(imports)          # the walk sees them
     for module, files in sorted(imports.items()):
         if module in EXTRA_ONLY:
-            extra = EXTRA_ONLY[module]
+            extra, only = EXTRA_ONLY[module]
             assert extra in extras and extra in extras[extra], (module, extra)
-            assert files == {"mira/run/backends.py"}, files             # --backend dask only
+            assert files == only, files             # --backend dask / the OMPL plug-ins only
             continue
         owners = {_norm(d) for d in dists.get(module, [])}
         assert owners & required, f"{module} (imported by {sorted(files)}) is not a dependency"
@@ -116,7 +118,8 @@ def test_plain_install_runs_validates_and_analyses_smoke(tmp_path):
           src], tmp_path, env, 1500)
 
     probe = _run([py, "-c", "import importlib.util as u, mira; print(mira.__file__); "
-                            "print([m for m in ('distributed', 'dask', 'pytest', 'hypothesis') "
+                            "print([m for m in ('distributed', 'dask', 'pytest', 'hypothesis', "
+                            "'ompl') "
                             "if u.find_spec(m)])"], tmp_path, env, 120).stdout.splitlines()
     assert Path(probe[0]).is_relative_to(venv), probe[0]                # the installed copy
     assert probe[1] == "[]", probe[1]                                   # no extras
@@ -138,3 +141,10 @@ def test_plain_install_runs_validates_and_analyses_smoke(tmp_path):
             assert path.is_file() and path.stat().st_size > 0, path
     for fig in ("dumbbell.png", "raincloud.png"):
         assert (work / "results" / "smoke" / "figures" / fig).stat().st_size > 0
+    # an OMPL plug-in without the extra: one clear message naming it, exit 2
+    map_file = work / "rooms.map"
+    _run([mira, "maps", "generate", "rooms", "--seed", "1", "--out", map_file], work, env, 300)
+    ompl = subprocess.run([str(mira), "plan", str(map_file), "--poses", "1,1;2,2",
+                           "--algorithm", "ompl-prm"], cwd=work, env=env, capture_output=True,
+                          text=True, timeout=300, check=False)
+    assert ompl.returncode == 2 and "pip install 'mira[ompl]'" in ompl.stderr, ompl.stderr

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.geometry.collision import supercover_cells
-from mira.validate.validator import segment_cells, validate_mission
+from mira.validate.validator import segment_cells, segments_cells, validate_mission
 
 coord = st.integers(-4, 15)
 
@@ -20,6 +20,20 @@ def test_segment_cells_equal_brute_force(r0, c0, r1, c1):
     got = {tuple(x) for x in cells.tolist()}
     assert got == brute_cells(r0, c0, r1, c1)
     assert len(got) == len(cells)
+
+
+@given(st.lists(st.tuples(coord, coord, coord, coord), min_size=1, max_size=6),
+       st.tuples(st.integers(-2, 6), st.integers(0, 12), st.integers(-2, 6), st.integers(0, 12)))
+@settings(max_examples=300)
+def test_batched_segments_equal_one_at_a_time(segments, box_parts):
+    rlo, rspan, clo, cspan = box_parts
+    box = (rlo, rlo + rspan, clo, clo + cspan)
+    cells, owner = segments_cells(np.array(segments), box)
+    for i, seg in enumerate(segments):
+        got = sorted(map(tuple, cells[owner == i].tolist()))
+        assert got == sorted(map(tuple, segment_cells(*seg, box).tolist())), (seg, box)
+        assert got == sorted(c for c in brute_cells(*seg) if box[0] <= c[0] <= box[1]
+                             and box[2] <= c[1] <= box[3])
 
 
 @given(coord, coord, coord, coord)

@@ -81,6 +81,52 @@ def segment_cells(r0: int, c0: int, r1: int, c1: int,
     return np.column_stack([starts + offsets, col_rep]).astype(np.int64)
 
 
+EXACT_INT64 = 1 << 20
+"""Coordinates up to this magnitude keep the sweep's integer products inside int64."""
+
+
+def _expand(starts: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(owner, value): for each i, counts[i] entries starts[i], starts[i] + 1, ..."""
+    owner = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
+    offsets = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(
+        np.cumsum(counts) - counts, counts)
+    return owner, starts[owner] + offsets
+
+
+def segments_cells(segments: np.ndarray, box: tuple[int, int, int, int]
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """`segment_cells` for many segments at once, (n, 4) rows r0, c0, r1, c1 with coordinates
+    of magnitude at most EXACT_INT64: (cells (k, 2), owner (k,)), the segment of each cell.
+
+    The same column sweep, vectorised over every column of every segment (one NumPy pass per
+    mission instead of one per segment)."""
+    seg = np.asarray(segments, dtype=np.int64).reshape(-1, 4)
+    rlo, rhi, clo, chi = box
+    swap = seg[:, 1] > seg[:, 3]
+    r0 = np.where(swap, seg[:, 2], seg[:, 0])
+    c0 = np.where(swap, seg[:, 3], seg[:, 1])
+    r1 = np.where(swap, seg[:, 0], seg[:, 2])
+    c1 = np.where(swap, seg[:, 1], seg[:, 3])
+    lo = np.maximum(c0, clo)
+    ncols = np.maximum(np.minimum(c1, chi) - lo + 1, 0)
+    owner, cols = _expand(lo, ncols)
+    r0, c0, r1, c1 = r0[owner], c0[owner], r1[owner], c1[owner]
+    dc, dr = c1 - c0, r1 - r0
+    vertical = dc == 0
+    den = np.where(vertical, 1, 2 * dc)
+    xa = np.maximum(2 * cols - 1, 2 * c0)
+    xb = np.minimum(2 * cols + 1, 2 * c1)
+    ya = 2 * r0 * dc + (xa - 2 * c0) * dr
+    yb = 2 * r0 * dc + (xb - 2 * c0) * dr
+    y_lo, y_hi = np.minimum(ya, yb), np.maximum(ya, yb)
+    r_lo = np.where(vertical, np.minimum(r0, r1), -((-(y_lo - dc)) // den))
+    r_hi = np.where(vertical, np.maximum(r0, r1), (y_hi + dc) // den)
+    r_lo, r_hi = np.maximum(r_lo, rlo), np.minimum(r_hi, rhi)
+    counts = np.maximum(r_hi - r_lo + 1, 0)
+    which, rows = _expand(r_lo, counts)
+    return np.column_stack([rows, cols[which]]), owner[which]
+
+
 def _in_bounds(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     rows, cols = cells[:, 0], cells[:, 1]
     return (rows >= 0) & (rows < shape[0]) & (cols >= 0) & (cols < shape[1])
@@ -93,6 +139,16 @@ COORD_LIMIT = 2**31
 def _as_leg(leg: object) -> np.ndarray | None:
     """The leg as (k, 2) int64, or None when it is not a list of finite integer pairs that
     fit the records' int32 coordinates (such a leg is an invalid path, never an error)."""
+    if isinstance(leg, np.ndarray | list):  # the common case: already integer pairs
+        try:
+            fast = np.asarray(leg)
+        except (TypeError, ValueError, OverflowError):
+            fast = None
+        if fast is not None and fast.dtype.kind in "iu" and fast.ndim == 2 and \
+                fast.shape[1] == 2 and (fast.size == 0 or int(np.abs(fast).max()) < COORD_LIMIT) \
+                and not (isinstance(leg, list) and any(  # NumPy reads True as 1: refuse it
+                    isinstance(v, bool | np.bool_) for pair in leg for v in pair)):
+            return fast.astype(np.int64, copy=False)
     try:
         arr = np.asarray(leg, dtype=object)
         if arr.size == 0:
@@ -108,6 +164,24 @@ def _as_leg(leg: object) -> np.ndarray | None:
         return np.array([int(v) for v in values], dtype=np.int64).reshape(-1, 2)
     except (TypeError, ValueError, OverflowError):
         return None
+
+
+def _mission_cells(seg: np.ndarray, box: tuple[int, int, int, int]
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Cells and owning segment of every segment (batched; per segment where coordinates are
+    too large for exact int64 products)."""
+    if int(np.abs(seg).max()) <= EXACT_INT64:
+        return segments_cells(seg, box)
+    parts = [segment_cells(*row, box) for row in seg.tolist()]
+    owner = np.repeat(np.arange(len(parts), dtype=np.int64), [len(p) for p in parts])
+    return np.concatenate(parts).astype(np.int64), owner
+
+
+def _unique_cells(cells: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Distinct cells of the grid plus its one-cell ring, sorted by (row, col)."""
+    width = shape[1] + 2
+    code = np.unique((cells[:, 0] + 1) * width + (cells[:, 1] + 1))
+    return np.column_stack([code // width - 1, code % width - 1]).astype(np.int64)
 
 
 def validate_mission(
@@ -131,9 +205,8 @@ def validate_mission(
     shape = grid.shape
     mismatches = 0
     invalid_segments = 0
-    n_segments = 0
-    length = 0.0
     touched: list[np.ndarray] = []
+    segments: list[np.ndarray] = []
     legs = list(legs)
     box = (-1, shape[0], -1, shape[1])
     for j in range(max(n_expected, len(legs))):
@@ -155,18 +228,22 @@ def validate_mission(
                 touched.append(leg)
             if not _in_bounds(leg, shape).all() or not grid.free[tuple(leg[0])]:
                 invalid_segments += 1
-        for a, b in zip(leg[:-1], leg[1:], strict=True):
-            n_segments += 1
-            length += float(np.hypot(*(b - a)))
-            cells = segment_cells(a[0], a[1], b[0], b[1], box)
-            touched.append(cells)
-            inb = _in_bounds(cells, shape)
-            ends_on_grid = _in_bounds(np.stack([a, b]), shape).all()
-            if (not ends_on_grid or not inb.all()
-                    or not grid.free[cells[inb, 0], cells[inb, 1]].all()):
-                invalid_segments += 1
+        segments.append(np.hstack([leg[:-1], leg[1:]]))
+    seg = np.concatenate(segments) if segments else np.empty((0, 4), dtype=np.int64)
+    n_segments = len(seg)
+    lengths = np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1]).astype(float)
+    length = float(np.cumsum(lengths)[-1]) if n_segments else 0.0  # summed in order
+    if n_segments:
+        cells, owner = _mission_cells(seg, box)
+        touched.append(cells)
+        inb = _in_bounds(cells, shape)
+        bad = ~inb
+        bad[inb] = ~grid.free[cells[inb, 0], cells[inb, 1]]
+        bad_seg = np.bincount(owner, weights=bad, minlength=n_segments) > 0
+        ends_on = _in_bounds(seg[:, :2], shape) & _in_bounds(seg[:, 2:], shape)
+        invalid_segments += int((bad_seg | ~ends_on).sum())
     if touched:
-        allc = np.unique(np.concatenate(touched), axis=0)
+        allc = _unique_cells(np.concatenate(touched), shape)
         inb = _in_bounds(allc, shape)
         oob = int((~inb).sum())
         inside = allc[inb]
