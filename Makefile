@@ -33,7 +33,7 @@ bench: install
 	$(BIN)/python benchmarks/run_all.py
 
 lint: install
-	$(BIN)/ruff check mira tests benchmarks
+	$(BIN)/ruff check mira tests benchmarks examples
 	$(BIN)/lint-imports
 
 clean:

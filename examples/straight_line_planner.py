@@ -42,7 +42,7 @@ def main():
             maps[path] = load_free(path)
         poses = req["poses"]
         legs = [[a, b] if segment_free(maps[path], a, b) else []
-                for a, b in zip(poses[:-1], poses[1:])]
+                for a, b in zip(poses[:-1], poses[1:], strict=True)]
         reply = {"legs": legs, "status": "ok" if all(legs) else "failed",
                  "counters": {"collision_checks": len(legs)}}
         if not all(legs):

@@ -90,13 +90,26 @@ def test_geometry_field_peaks_near_d0_off_an_open_wall():
     assert profile[1] > profile[0] and profile[1] > profile[5]
 
 
-def test_geometry_field_higher_in_the_door_than_along_open_walls():
+def test_narrowness_reading_rates_the_door_above_open_walls():
+    # The spec's first reading (lam = 0.25, docs/fidelity.md F3), still an override.
     grid = _door_map()
-    g = geometry_field(grid)
+    g = geometry_field(grid, PriorConfig(lam=0.25))
     door = g[18:21, 40].max()
     open_wall = g[5:15, 36:39].max()  # the wall band away from the door
     assert door > open_wall
     assert door == pytest.approx(1.0)
+
+
+def test_adopted_band_reading_puts_walls_and_doors_in_the_raised_k_bands():
+    # lam = 1 (the default): g is the clearance band, so the cells near structure (the door
+    # and the open walls alike) are in the paper's high / intermediate geometry bands.
+    grid = _door_map()
+    g = geometry_field(grid)
+    band = np.exp(-((grid.clearance - 2.0) ** 2) / (2 * 1.5**2))
+    np.testing.assert_allclose(g[grid.free], band[grid.free] / band[grid.free].max())
+    assert g[18:21, 40].max() > 0.8  # the door
+    assert g[5:15, 38].min() > 0.8  # clearance 2 beside the open wall
+    assert g[20, 20] < 0.55  # open space, far from structure: k0
 
 
 def test_mission_flow_higher_on_a_corridor_used_twice():

@@ -61,3 +61,19 @@ def test_prm_rebuild_builds_one_roadmap_per_leg(rooms):
     c = ev.result.counters
     assert c.nodes_initial == 100 and c.nodes_resident_max == 100
     assert c.nodes_added == 100 * (len(poses) - 2)
+
+
+@pytest.mark.parametrize("alg", ["prm", "prm-star", "prm-rebuild", "mira-prm",
+                                 "structure-prm"])
+def test_accepted_neighbour_override_reaches_every_roadmap_planner(rooms, alg):
+    # docs/fidelity.md F1: "k nearest" read as accepted edges is one override for them all.
+    grid, poses = rooms
+    runs = {rule: evaluate_mission(grid, poses, alg, np.random.default_rng(3), node_ceiling=60,
+                                   overrides={"neighbours": rule})
+            for rule in ("candidates", "accepted")}
+    cand, acc = runs["candidates"], runs["accepted"]
+    if acc.result.success:
+        assert acc.validated
+    assert acc.result.counters.nodes_resident_max <= 60
+    if alg != "prm-rebuild" and alg != "mira-prm":  # same nodes, so a superset of edges
+        assert acc.result.counters.edges >= cand.result.counters.edges

@@ -119,3 +119,73 @@ def test_add_nodes_rejects_cells_outside_the_grid():
     rm = Roadmap(OccupancyGrid(np.ones((4, 4), dtype=bool)))
     with pytest.raises(IndexError):
         rm.add_nodes(np.array([[0, 4]]))
+
+
+# --- the accepted reading of "k nearest" (docs/fidelity.md F1: an override, not the default)
+
+
+def _first_k_visible(grid, cells, v, cand, k, max_scan=0):
+    """Brute force: v's nearest candidates (stable distance order) until k are visible."""
+    d = [float(((cells[u] - cells[v]) ** 2).sum()) for u in cand]
+    got, seen, out = 0, 0, set()
+    for o in np.argsort(d, kind="stable"):
+        u = int(cand[o])
+        if u == v:
+            continue
+        if max_scan and seen >= max_scan:
+            break
+        seen += 1
+        if segment_free(grid.free, *cells[u], *cells[v]):
+            out.add(tuple(sorted((u, v))))
+            got += 1
+            if got >= k:
+                break
+    return out
+
+
+@given(st.integers(0, 2**31 - 1), st.integers(1, 8), st.sampled_from([0, 3, 12]))
+@settings(max_examples=40, deadline=None)
+def test_accepted_build_gives_each_node_its_first_k_visible_neighbours(seed, k, max_scan):
+    grid = _grid(seed=seed % 7, density=0.25)
+    cells = _random_cells(grid, 45, seed)
+    rm = Roadmap(grid, neighbours="accepted", max_scan=max_scan)
+    rm.add_nodes(cells)
+    rm.connect_all(k)
+    expect = set()
+    for v in range(rm.n):
+        expect |= _first_k_visible(grid, rm.cells, v, np.arange(rm.n), k, max_scan)
+    assert {tuple(e) for e in rm.edge_array().tolist()} == expect
+    assert rm.collision_checks == len(np.unique(rm._tested))  # every pair at most once
+
+
+def test_accepted_insertion_matches_one_at_a_time_and_reuses_tested_pairs():
+    grid = _grid(seed=4, density=0.25)
+    cells = _random_cells(grid, 60, 5)
+    rm = Roadmap(grid, neighbours="accepted")
+    rm.add_nodes(cells[:40])
+    rm.connect_all(4)
+    before = {tuple(e) for e in rm.edge_array().tolist()}
+    checks = rm.collision_checks
+    rm.connect_all(4)  # every build pair is remembered: nothing new to check or add
+    assert rm.collision_checks == checks
+    assert {tuple(e) for e in rm.edge_array().tolist()} == before
+    new = rm.insert_and_connect(cells[40:], np.full(20, 4))
+    expect = set(before)
+    for j, v in enumerate(new):
+        expect |= _first_k_visible(grid, rm.cells, int(v), np.r_[np.arange(40), new[:j]], 4)
+    assert {tuple(e) for e in rm.edge_array().tolist()} == expect
+
+
+def test_accepted_rule_connects_at_least_as_many_pairs_as_candidates():
+    grid = _grid(seed=2, density=0.3)
+    cells = _random_cells(grid, 80, 9)
+    edges = {}
+    for rule in ("candidates", "accepted"):
+        rm = Roadmap(grid, neighbours=rule)
+        rm.add_nodes(cells)
+        rm.connect_all(5)
+        edges[rule] = {tuple(e) for e in rm.edge_array().tolist()}
+    # a node's first 5 candidates that are free are among its first 5 visible nodes
+    assert edges["candidates"] <= edges["accepted"]
+    with pytest.raises(ValueError, match="neighbours"):
+        Roadmap(grid, neighbours="visible")

@@ -239,9 +239,9 @@ def test_rrt_kernel_tree_is_consistent(rooms):
     tree = Tree.rooted(grid.shape, 2002, tuple(s))
     steps = np.full(grid.shape, 6.0)
     for _ in range(4):
-        rrt_chunk(grid.free, tree.nodes, tree.parent, tree.cost, tree.in_tree, steps,
+        rrt_chunk(grid.free, tree.nodes, tree.parent, tree.cost, tree.slot, steps,
                   goal_biased_samples(rng, cells, t, 0.1), int(t[0]), int(t[1]), tree.stats)
-    assert tree.in_tree.sum() == tree.stats[N_NODES]
+    assert (tree.slot >= 0).sum() == tree.stats[N_NODES]
     _edges_ok(grid, tree, 6.0)
 
 
@@ -254,7 +254,7 @@ def test_rrt_star_kernel_keeps_costs_and_children_consistent(rooms):
     gamma = RRTStarParams().gamma(grid.free_count)
     for _ in range(6):
         rrt_star_chunk(grid.free, tree.nodes, tree.parent, tree.cost, tree.child, tree.sibling,
-                       tree.in_tree, tree.cand, goal_biased_samples(rng, cells, t, 0.05),
+                       tree.slot, tree.cand, goal_biased_samples(rng, cells, t, 0.05),
                        int(t[0]), int(t[1]), 6.0, gamma, tree.stats)
     assert tree.stats[2] > 0  # some rewires happened
     _edges_ok(grid, tree, 6.0)

@@ -28,7 +28,7 @@ from mira.planners.base import (
 )
 from mira.planners.geometry.collision import polyline_length
 from mira.planners.geometry.shortcut import shortcut_path
-from mira.planners.graph.roadmap import Roadmap, RoadmapView
+from mira.planners.graph.roadmap import NEIGHBOURS_CANDIDATES, Roadmap, RoadmapView
 from mira.planners.legwise import LegwisePlanner, Mission
 
 DEV_NODES = 420
@@ -89,6 +89,9 @@ class PRMPlanner(LegwisePlanner):
     profile: str = "default"
     k: int | None = 10
     n_nodes: int = DEV_NODES
+    neighbours: str = NEIGHBOURS_CANDIDATES
+    """How "k nearest" is read (graph.roadmap.NEIGHBOUR_RULES): the k nearest are the candidate
+    pairs (the default), or "accepted": the nearest nodes until k edges are free."""
 
     def roadmap_size(self, budget: Budget) -> int:
         """n = the ceiling when there is one, else the profile's size."""
@@ -103,7 +106,7 @@ class PRMPlanner(LegwisePlanner):
         """Reserved nodes + uniform samples, connected by k-nearest pairs."""
         t0 = time.perf_counter()
         cells = np.vstack([reserved, sample_uniform(grid, reserved, n - len(reserved), rng)])
-        rm = Roadmap(grid, capacity=len(cells))
+        rm = Roadmap(grid, capacity=len(cells), neighbours=self.neighbours)
         rm.add_nodes(cells)
         t1 = time.perf_counter()
         rm.connect_all(self.k_for(rm.n))

@@ -230,7 +230,7 @@ class _ExtendPlanner(_TreePlanner):
             ta = time.perf_counter()
             samples = sample(rng, it)[: min(CHUNK, max_iter - it)]
             tb = time.perf_counter()
-            found = rrt_chunk(grid.free, tree.nodes, tree.parent, tree.cost, tree.in_tree,
+            found = rrt_chunk(grid.free, tree.nodes, tree.parent, tree.cost, tree.slot,
                               ctx.steps, samples, int(t[0]), int(t[1]), tree.stats)
             times.sampling += tb - ta
             times.connection += time.perf_counter() - tb
@@ -368,7 +368,7 @@ class RRTStarPlanner(_TreePlanner):
             samples = goal_biased_samples(rng, ctx.cells, t, p.p_goal)[: p.n_iter - it]
             tb = time.perf_counter()
             rrt_star_chunk(grid.free, tree.nodes, tree.parent, tree.cost, tree.child,
-                           tree.sibling, tree.in_tree, tree.cand, samples, gr, gc,
+                           tree.sibling, tree.slot, tree.cand, samples, gr, gc,
                            float(p.eta), gamma, tree.stats)
             times.sampling += tb - ta
             times.connection += time.perf_counter() - tb

@@ -408,3 +408,113 @@ def support_stats(samples: np.ndarray, nodes: np.ndarray, h: float, rho_s: float
         hi = min(lo + 1, k - 1)
         quant = srt[lo] + (srt[hi] - srt[lo]) * (pos - lo)
     return delta, s / k, unsup / k, quant
+
+
+@njit(cache=True, nogil=True)
+def _key_in(sorted_keys: np.ndarray, key: int) -> bool:
+    j = np.searchsorted(sorted_keys, key)
+    return j < sorted_keys.shape[0] and sorted_keys[j] == key
+
+
+@njit(cache=True, nogil=True)
+def _slot(table: np.ndarray, key: int) -> int:
+    """Open-addressing slot of `key` in `table` (power-of-two size, -1 = empty)."""
+    mask = table.shape[0] - 1
+    h = (key * -7046029254386353131) >> 17  # Fibonacci hashing, wrapping int64
+    j = h & mask
+    while table[j] != -1 and table[j] != key:
+        j = (j + 1) & mask
+    return j
+
+
+@njit(cache=True, nogil=True)
+def accepted_knn_connect(free: np.ndarray, cells: np.ndarray, sources: np.ndarray,
+                         k: np.ndarray, cand: np.ndarray, cand_count: np.ndarray,
+                         tested: np.ndarray, live: np.ndarray, max_scan: int
+                         ) -> tuple[np.ndarray, np.ndarray, int]:
+    """k *accepted* neighbours: each source, in order, walks its candidates nearest first and
+    stops once k[i] of them are joined by a free segment (or `max_scan` were examined, or none
+    is left; max_scan <= 0: no limit).
+
+    Source i's candidates are `cand[:cand_count[i]]` (node indices; itself skipped), so the
+    build passes every resident node and one-at-a-time insertion passes the nodes resident
+    before the batch plus the batch's earlier members. A pair already tested (`tested`,
+    sorted keys lo << 32 | hi) is not checked again: it counts as accepted when it is a live
+    edge (`live`, sorted keys) and as rejected otherwise; pairs tested during the call are
+    remembered the same way. Distance ties keep the candidate order (a stable sort).
+    Returns (the fresh tested keys, sorted; the new free pairs as (lo, hi) rows; checks made).
+    """
+    ns = sources.shape[0]
+    size = 256
+    table = np.full(size, -1, dtype=np.int64)
+    value = np.zeros(size, dtype=np.bool_)
+    fresh = np.empty(size, dtype=np.int64)
+    nf = 0
+    checks = 0
+    for i in range(ns):
+        v = sources[i]
+        m = cand_count[i]
+        if m == 0 or k[i] <= 0:
+            continue
+        d = np.empty(m)
+        for c in range(m):
+            dr = float(cells[cand[c], 0] - cells[v, 0])
+            dc = float(cells[cand[c], 1] - cells[v, 1])
+            d[c] = dr * dr + dc * dc
+        order = np.argsort(d, kind="mergesort")
+        got = 0
+        seen = 0
+        for o in range(m):
+            u = cand[order[o]]
+            if u == v:
+                continue
+            if max_scan > 0 and seen >= max_scan:
+                break
+            seen += 1
+            lo, hi = (u, v) if u < v else (v, u)
+            key = (lo << 32) | hi
+            if _key_in(tested, key):
+                ok = _key_in(live, key)
+            else:
+                j = _slot(table, key)
+                if table[j] == key:
+                    ok = value[j]
+                else:
+                    ok = segment_free(free, cells[lo, 0], cells[lo, 1], cells[hi, 0],
+                                      cells[hi, 1])
+                    checks += 1
+                    table[j] = key
+                    value[j] = ok
+                    fresh[nf] = key
+                    nf += 1
+                    if 2 * nf >= size:  # keep the load below 1/2: rehash into double size
+                        size *= 2
+                        t2 = np.full(size, -1, dtype=np.int64)
+                        v2 = np.zeros(size, dtype=np.bool_)
+                        for f in range(nf):
+                            s2 = _slot(t2, fresh[f])
+                            t2[s2] = fresh[f]
+                            v2[s2] = value[_slot(table, fresh[f])]
+                        table, value = t2, v2
+                        f2 = np.empty(size, dtype=np.int64)
+                        f2[:nf] = fresh[:nf]
+                        fresh = f2
+            if ok:
+                got += 1
+                if got >= k[i]:
+                    break
+    keys = np.sort(fresh[:nf])
+    oks = np.empty(nf, dtype=np.bool_)
+    ne = 0
+    for f in range(nf):
+        oks[f] = value[_slot(table, keys[f])]
+        if oks[f]:
+            ne += 1
+    edges = np.empty((ne, 2), dtype=np.int64)
+    e = 0
+    for f in range(nf):
+        if oks[f]:
+            edges[e, 0] = keys[f] >> 32
+            edges[e, 1] = keys[f] & 0xFFFFFFFF
+            e += 1
+    return keys, edges, checks

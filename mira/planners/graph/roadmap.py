@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.geometry.heap import CLOSED, reconstruct, sift_down, sift_up
 from mira.planners.graph.kernels import (
+    accepted_knn_connect,
     add_cells,
     build_csr,
     check_new_pairs,
@@ -134,11 +135,29 @@ class RoadmapView:
                            rm.cells[alive & is_refined].copy(), density)
 
 
-class Roadmap:
-    """An undirected roadmap over grid cells with counted, memoised collision checks."""
+NEIGHBOURS_CANDIDATES = "candidates"
+"""k nearest = the k nearest other nodes are the candidate pairs; each is checked once and
+kept only when free (a rejected candidate is not replaced)."""
+NEIGHBOURS_ACCEPTED = "accepted"
+"""k nearest = walk the nearest nodes in order until k of them are joined by free segments."""
+NEIGHBOUR_RULES = (NEIGHBOURS_CANDIDATES, NEIGHBOURS_ACCEPTED)
 
-    def __init__(self, grid: OccupancyGrid, capacity: int = 512) -> None:
+
+class Roadmap:
+    """An undirected roadmap over grid cells with counted, memoised collision checks.
+
+    `neighbours` is how every k-nearest connection of this roadmap reads "k nearest"
+    (`NEIGHBOURS_CANDIDATES` or `NEIGHBOURS_ACCEPTED`); `max_scan` bounds the candidates an
+    accepted-rule node examines (0: no bound).
+    """
+
+    def __init__(self, grid: OccupancyGrid, capacity: int = 512,
+                 neighbours: str = NEIGHBOURS_CANDIDATES, max_scan: int = 0) -> None:
+        if neighbours not in NEIGHBOUR_RULES:
+            raise ValueError(f"neighbours must be one of {NEIGHBOUR_RULES}, not {neighbours!r}")
         self.grid = grid
+        self.neighbours = neighbours
+        self.max_scan = int(max_scan)
         self._cells = np.empty((max(capacity, 16), 2), dtype=np.int64)
         self._alive = np.zeros(max(capacity, 16), dtype=bool)
         self.n = 0
@@ -282,11 +301,44 @@ class Roadmap:
         src = np.broadcast_to(sources[:, None], nb.shape)
         return np.column_stack([src[take], nb[take]])
 
+    def _accepted(self, sources: np.ndarray, k: np.ndarray, cand: np.ndarray,
+                  cand_count: np.ndarray) -> int:
+        """Run the accepted-neighbour kernel and merge its tested pairs and edges."""
+        live = self.edge_array()
+        live_keys = np.sort((live[:, 0] << 32) | live[:, 1]) if len(live) else \
+            np.empty(0, dtype=np.int64)
+        keys, new, checks = accepted_knn_connect(
+            self.grid.free, self._cells, np.ascontiguousarray(sources, dtype=np.int64),
+            np.ascontiguousarray(k, dtype=np.int64), np.ascontiguousarray(cand, dtype=np.int64),
+            np.ascontiguousarray(cand_count, dtype=np.int64), self._tested, live_keys,
+            self.max_scan)
+        self.collision_checks += int(checks)
+        if len(keys):
+            self._tested = np.union1d(self._tested, keys)
+        if len(new):
+            self._edges = np.concatenate([self._edges, new])
+            self._edge_alive = np.concatenate([self._edge_alive, np.ones(len(new), dtype=bool)])
+            self._csr = None
+        return int(len(new))
+
+    def connect_nodes(self, sources: np.ndarray, k: np.ndarray | int) -> int:
+        """Connect resident `sources` to their k nearest other resident nodes (this roadmap's
+        neighbour rule); returns the number of new edges."""
+        sources = np.asarray(sources, dtype=np.int64).reshape(-1)
+        if len(sources) == 0:
+            return 0
+        k_arr = np.broadcast_to(np.asarray(k, dtype=np.int64), sources.shape)
+        if self.neighbours == NEIGHBOURS_CANDIDATES:
+            return self.try_pairs(self.knn_pairs(sources, k_arr))
+        cand = np.flatnonzero(self.alive)
+        return self._accepted(sources, k_arr, cand, np.full(len(sources), len(cand)))
+
     def connect_all(self, k: np.ndarray | int) -> int:
-        """Build step: union of every resident node's k-nearest pairs, each checked once."""
+        """Build step: every resident node connects to its k nearest (the neighbour rule);
+        under the candidate rule that is the union of the k-nearest pairs, each checked once."""
         nodes = np.flatnonzero(self.alive)
         kk = k if np.isscalar(k) else np.asarray(k)[nodes]
-        return self.try_pairs(self.knn_pairs(nodes, kk))
+        return self.connect_nodes(nodes, kk)
 
     def insert_and_connect(self, cells: np.ndarray, k: np.ndarray | int,
                            extra_pairs: np.ndarray | None = None) -> np.ndarray:
@@ -302,8 +354,14 @@ class Roadmap:
         k_arr = np.ascontiguousarray(np.broadcast_to(np.asarray(k, dtype=np.int64),
                                                      (len(cells),)))
         old_idx = np.flatnonzero(self.alive)
-        old_pts = self._cells[old_idx].astype(np.float64)
         new = self.add_nodes(cells)
+        if self.neighbours == NEIGHBOURS_ACCEPTED:
+            self._accepted(new, k_arr, np.concatenate([old_idx, new]),
+                           len(old_idx) + np.arange(len(new)))
+            if extra_pairs is not None and len(extra_pairs):
+                self.try_pairs(extra_pairs)
+            return new
+        old_pts = self._cells[old_idx].astype(np.float64)
         pairs = incremental_knn_pairs(old_pts, old_idx, cells.astype(np.float64), new, k_arr)
         if extra_pairs is not None and len(extra_pairs):
             pairs = np.concatenate([pairs, np.asarray(extra_pairs, dtype=np.int64).reshape(-1, 2)])

@@ -1,9 +1,12 @@
 """Compiled kernels for the single-query tree planners (RRT, RRT*, MMD-RRT).
 
 A tree lives in flat arrays sized for one leg: `nodes` (cap, 2) cells, `parent`, `cost`
-(path length from the root), an `in_tree` boolean grid, and for RRT* first-child / next-sibling
-links so a rewire can propagate its cost change to the descendants. Trees hold at most a few
-thousand nodes, so nearest and near-set queries are exact brute force in compiled code.
+(path length from the root), a `slot` grid (the node index at each cell, -1 where none: a
+cell holds at most one node), and for RRT* first-child / next-sibling links so a rewire can
+propagate its cost change to the descendants. Nearest and near-set queries are exact: a
+brute-force scan of a small tree, else a search of the `slot` grid outward from the query
+(rings for the nearest node, the radius's box for the near set), with the same results,
+ties included, as the scan.
 
 The kernels take pre-drawn samples: the planners draw every random number from the run's
 `numpy.random.Generator` in Python, a chunk of iterations at a time, so runs are reproducible
@@ -45,7 +48,7 @@ class Tree:
     cost: np.ndarray
     child: np.ndarray
     sibling: np.ndarray
-    in_tree: np.ndarray
+    slot: np.ndarray
     cand: np.ndarray
     stats: np.ndarray
 
@@ -58,12 +61,12 @@ class Tree:
             cost=np.zeros(capacity, dtype=np.float64),
             child=np.full(capacity, -1, dtype=np.int64),
             sibling=np.full(capacity, -1, dtype=np.int64),
-            in_tree=np.zeros(shape, dtype=np.bool_),
+            slot=np.full(shape, -1, dtype=np.int64),
             cand=np.zeros(capacity, dtype=np.int64),
             stats=np.zeros(N_STATS, dtype=np.int64),
         )
         tree.nodes[0] = root
-        tree.in_tree[root] = True
+        tree.slot[root] = 0
         tree.stats[N_NODES] = 1
         tree.stats[GOAL] = -1
         tree.stats[FIRST_SOLUTION] = -1
@@ -75,8 +78,12 @@ class Tree:
         return int(self.stats[N_NODES])
 
 
+SCAN_NODES = 256
+"""Trees up to this size are searched by a scan of their nodes, larger ones on the grid."""
+
+
 @njit(cache=True, nogil=True)
-def nearest_node(nodes: np.ndarray, n: int, r: int, c: int) -> int:
+def nearest_scan(nodes: np.ndarray, n: int, r: int, c: int) -> int:
     """Index of the tree node nearest to (r, c) among nodes[:n] (first on ties)."""
     best = -1
     best_d = np.iinfo(np.int64).max
@@ -91,7 +98,48 @@ def nearest_node(nodes: np.ndarray, n: int, r: int, c: int) -> int:
 
 
 @njit(cache=True, nogil=True)
-def steer(free: np.ndarray, in_tree: np.ndarray, xr: int, xc: int, sr: int, sc: int,
+def _closer(slot: np.ndarray, rr: int, cc: int, r: int, c: int, best: int,
+            best_d: int) -> tuple[int, int]:
+    """(best, best_d) updated with the node at cell (rr, cc), if any (lower index on ties)."""
+    i = slot[rr, cc]
+    if i < 0:
+        return best, best_d
+    d = (rr - r) * (rr - r) + (cc - c) * (cc - c)
+    if d < best_d or (d == best_d and i < best):
+        return i, d
+    return best, best_d
+
+
+@njit(cache=True, nogil=True)
+def nearest_node(nodes: np.ndarray, n: int, slot: np.ndarray, r: int, c: int) -> int:
+    """`nearest_scan`'s answer: for a large tree, the cells at Chebyshev distance h = 0, 1, ...
+    from (r, c) until no unvisited cell can be as near as the best (every node at squared
+    distance below (h+1)^2 has been seen, so ties resolve to the lower index as in the scan)."""
+    if n <= SCAN_NODES:
+        return nearest_scan(nodes, n, r, c)
+    height, width = slot.shape
+    best = -1
+    best_d = np.iinfo(np.int64).max
+    h_max = max(r, height - 1 - r, c, width - 1 - c)
+    for h in range(h_max + 1):
+        if best >= 0 and best_d < h * h:
+            break
+        r0, r1 = r - h, r + h
+        for cc in range(max(c - h, 0), min(c + h, width - 1) + 1):
+            if r0 >= 0:
+                best, best_d = _closer(slot, r0, cc, r, c, best, best_d)
+            if r1 < height and h > 0:
+                best, best_d = _closer(slot, r1, cc, r, c, best, best_d)
+        for rr in range(max(r0 + 1, 0), min(r1 - 1, height - 1) + 1):
+            if c - h >= 0:
+                best, best_d = _closer(slot, rr, c - h, r, c, best, best_d)
+            if c + h < width and h > 0:
+                best, best_d = _closer(slot, rr, c + h, r, c, best, best_d)
+    return best
+
+
+@njit(cache=True, nogil=True)
+def steer(free: np.ndarray, slot: np.ndarray, xr: int, xc: int, sr: int, sc: int,
           eta: float, stats: np.ndarray) -> tuple[int, int, bool]:
     """x_new = round(x_near + min(eta, |d|) d/|d|); False if blocked, x_near, in the tree or
     the segment from x_near is not free (the one segment check is counted in stats)."""
@@ -109,7 +157,7 @@ def steer(free: np.ndarray, in_tree: np.ndarray, xr: int, xc: int, sr: int, sc: 
         nc = int(np.rint(xc + s * dc))
     if not (0 <= nr < free.shape[0] and 0 <= nc < free.shape[1]) or not free[nr, nc]:
         return nr, nc, False
-    if (nr == xr and nc == xc) or in_tree[nr, nc]:
+    if (nr == xr and nc == xc) or slot[nr, nc] >= 0:
         return nr, nc, False
     stats[CHECKS] += 1
     if not segment_free(free, xr, xc, nr, nc):
@@ -118,7 +166,7 @@ def steer(free: np.ndarray, in_tree: np.ndarray, xr: int, xc: int, sr: int, sc: 
 
 
 @njit(cache=True, nogil=True)
-def _add_node(nodes: np.ndarray, parent: np.ndarray, cost: np.ndarray, in_tree: np.ndarray,
+def _add_node(nodes: np.ndarray, parent: np.ndarray, cost: np.ndarray, slot: np.ndarray,
               stats: np.ndarray, r: int, c: int, p: int, cst: float) -> int:
     """Append node (r, c) with parent p and cost cst; returns its index."""
     i = stats[N_NODES]
@@ -126,7 +174,7 @@ def _add_node(nodes: np.ndarray, parent: np.ndarray, cost: np.ndarray, in_tree: 
     nodes[i, 1] = c
     parent[i] = p
     cost[i] = cst
-    in_tree[r, c] = True
+    slot[r, c] = i
     stats[N_NODES] = i + 1
     return i
 
@@ -141,7 +189,7 @@ def _dist(r0: int, c0: int, r1: int, c1: int) -> float:
 
 @njit(cache=True, nogil=True)
 def rrt_chunk(free: np.ndarray, nodes: np.ndarray, parent: np.ndarray, cost: np.ndarray,
-              in_tree: np.ndarray, eta_map: np.ndarray, samples: np.ndarray, goal_r: int,
+              slot: np.ndarray, eta_map: np.ndarray, samples: np.ndarray, goal_r: int,
               goal_c: int, stats: np.ndarray) -> bool:
     """RRT extension over a chunk of samples, with step and goal radius eta_map[x_near].
 
@@ -150,14 +198,14 @@ def rrt_chunk(free: np.ndarray, nodes: np.ndarray, parent: np.ndarray, cost: np.
     """
     for k in range(samples.shape[0]):
         stats[ITERATIONS] += 1
-        i_near = nearest_node(nodes, stats[N_NODES], samples[k, 0], samples[k, 1])
+        i_near = nearest_node(nodes, stats[N_NODES], slot, samples[k, 0], samples[k, 1])
         xr = nodes[i_near, 0]
         xc = nodes[i_near, 1]
         eta = eta_map[xr, xc]
-        nr, nc, ok = steer(free, in_tree, xr, xc, samples[k, 0], samples[k, 1], eta, stats)
+        nr, nc, ok = steer(free, slot, xr, xc, samples[k, 0], samples[k, 1], eta, stats)
         if not ok:
             continue
-        i_new = _add_node(nodes, parent, cost, in_tree, stats, nr, nc, i_near,
+        i_new = _add_node(nodes, parent, cost, slot, stats, nr, nc, i_near,
                           cost[i_near] + _dist(xr, xc, nr, nc))
         if nr == goal_r and nc == goal_c:
             stats[GOAL] = i_new
@@ -167,7 +215,7 @@ def rrt_chunk(free: np.ndarray, nodes: np.ndarray, parent: np.ndarray, cost: np.
         if dg <= eta:
             stats[CHECKS] += 1
             if segment_free(free, nr, nc, goal_r, goal_c):
-                stats[GOAL] = _add_node(nodes, parent, cost, in_tree, stats, goal_r, goal_c,
+                stats[GOAL] = _add_node(nodes, parent, cost, slot, stats, goal_r, goal_c,
                                         i_new, cost[i_new] + dg)
                 stats[FIRST_SOLUTION] = stats[ITERATIONS]
                 return True
@@ -216,15 +264,28 @@ def propagate_cost(child: np.ndarray, sibling: np.ndarray, cost: np.ndarray, v: 
 
 
 @njit(cache=True, nogil=True)
-def near_set(nodes: np.ndarray, n: int, r: int, c: int, radius: float, cost: np.ndarray,
-             idx: np.ndarray, dist: np.ndarray, key: np.ndarray) -> int:
-    """Nodes within `radius` of (r, c), sorted by cost(v) + |v - x| (stable); returns the count.
+def near_set(nodes: np.ndarray, n: int, slot: np.ndarray, r: int, c: int, radius: float,
+             cost: np.ndarray, idx: np.ndarray, dist: np.ndarray, key: np.ndarray) -> int:
+    """Nodes within `radius` of (r, c), sorted by cost(v) + |v - x| (stable in node index);
+    returns the count. A large tree is searched in the radius's box of the `slot` grid (the
+    nodes found there visited in index order, as the scan visits them).
 
     Fills idx / dist / key[:count] with the node, its distance and cost(v) + distance.
     """
     r2 = radius * radius
+    if n <= SCAN_NODES:
+        order = np.arange(n)
+    else:
+        h = int(np.floor(radius))
+        found = []
+        for rr in range(max(r - h, 0), min(r + h, slot.shape[0] - 1) + 1):
+            for cc in range(max(c - h, 0), min(c + h, slot.shape[1] - 1) + 1):
+                i = slot[rr, cc]
+                if 0 <= i < n:
+                    found.append(i)
+        order = np.sort(np.array(found, dtype=np.int64)) if found else np.empty(0, np.int64)
     m = 0
-    for i in range(n):
+    for i in order:
         dr = nodes[i, 0] - r
         dc = nodes[i, 1] - c
         d2 = float(dr * dr + dc * dc)
@@ -247,7 +308,7 @@ def near_set(nodes: np.ndarray, n: int, r: int, c: int, radius: float, cost: np.
 
 @njit(cache=True, nogil=True)
 def rrt_star_chunk(free: np.ndarray, nodes: np.ndarray, parent: np.ndarray, cost: np.ndarray,
-                   child: np.ndarray, sibling: np.ndarray, in_tree: np.ndarray,
+                   child: np.ndarray, sibling: np.ndarray, slot: np.ndarray,
                    cand: np.ndarray, samples: np.ndarray, goal_r: int, goal_c: int, eta: float,
                    gamma: float, stats: np.ndarray) -> None:
     """RRT* over a chunk of samples: steer, choose the cheapest free parent in the near set,
@@ -266,15 +327,15 @@ def rrt_star_chunk(free: np.ndarray, nodes: np.ndarray, parent: np.ndarray, cost
     for k in range(samples.shape[0]):
         stats[ITERATIONS] += 1
         n = stats[N_NODES]
-        i_near = nearest_node(nodes, n, samples[k, 0], samples[k, 1])
+        i_near = nearest_node(nodes, n, slot, samples[k, 0], samples[k, 1])
         xr = nodes[i_near, 0]
         xc = nodes[i_near, 1]
-        nr, nc, ok = steer(free, in_tree, xr, xc, samples[k, 0], samples[k, 1], eta, stats)
+        nr, nc, ok = steer(free, slot, xr, xc, samples[k, 0], samples[k, 1], eta, stats)
         if not ok:
             continue
         n1 = n + 1
         radius = min(gamma * np.sqrt(np.log(n1) / n1), eta)
-        m = near_set(nodes, n, nr, nc, radius, cost, idx, dist, key)
+        m = near_set(nodes, n, slot, nr, nc, radius, cost, idx, dist, key)
         best = i_near
         best_c = cost[i_near] + _dist(xr, xc, nr, nc)
         for q in range(m):
@@ -292,7 +353,7 @@ def rrt_star_chunk(free: np.ndarray, nodes: np.ndarray, parent: np.ndarray, cost
                 best_c = key[q]
                 break
             seg[q] = -1
-        i_new = _add_node(nodes, parent, cost, in_tree, stats, nr, nc, best, best_c)
+        i_new = _add_node(nodes, parent, cost, slot, stats, nr, nc, best, best_c)
         _link_child(child, sibling, best, i_new)
         for q in range(m):
             v = idx[q]

@@ -24,6 +24,9 @@ class MiraConfig:
     feedback: bool = True
     """Evidence-gated refinement; without it the roadmap never grows after the build."""
     k0: int = 5
+    neighbours: str = "candidates"
+    """How "k nearest" is read (graph.roadmap.NEIGHBOUR_RULES): the k(x) nearest are the candidate
+    pairs (the default), or "accepted": the nearest nodes until k(x) edges are free."""
     n0_fraction: tuple[int, int] = (2, 5)
     """Matched-resident rule under a ceiling: N0 = max(|U|, ceil(N_max * 2/5)), in integers."""
     n0_dev: int = 420

@@ -194,6 +194,8 @@ def g_raw_at(free: np.ndarray, d2: np.ndarray, r: int, c: int, gp: np.ndarray) -
     gp = (d0, sb, w_ref, w_min, lam).
     """
     band = _band(float(d2[r, c]), gp)
+    if gp[4] >= 1.0:  # lam = 1: the band alone (no narrowness term to evaluate)
+        return band
     return band * (gp[4] + (1.0 - gp[4]) * narrowness_at(free, r, c, gp[2], gp[3]))
 
 
@@ -224,7 +226,10 @@ def g_raw_max(free: np.ndarray, d2: np.ndarray, gp: np.ndarray) -> float:
             band = band_tab[qi] if qi < n_tab else _band(q, gp)
             if band <= best:
                 continue
-            need = (best / band - lam) / (1.0 - lam)  # narrow must exceed this to win
+            if lam >= 1.0:  # no narrowness term: the band alone decides
+                need = -1.0 if band > best else 1.0
+            else:
+                need = (best / band - lam) / (1.0 - lam)  # narrow must exceed this to win
             if need >= 1.0:
                 continue
             thr = w_ref - (w_ref - w_min) * need if need > 0.0 else w_ref

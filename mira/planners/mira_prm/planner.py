@@ -162,7 +162,7 @@ class MiraPRMPlanner(LegwisePlanner):
             comp = rm.components()
             alive = np.flatnonzero(rm.alive)
             ends = alive[(comp[alive] == comp[s]) | (comp[alive] == comp[t])]
-            rm.try_pairs(rm.knn_pairs(ends, prm_star_k(rm.resident)))
+            rm.connect_nodes(ends, prm_star_k(rm.resident))
         b = min(b_rem, cfg.refine.b_batch * 2 ** min(level, 20), grid.free_count - rm.resident)
         at = rm.node_at
         todo = chain[at[chain[:, 0], chain[:, 1]] < 0]

@@ -1,10 +1,11 @@
 """MIRA-PRM prior score fields and their PMF mixture (spec sections 3, 4 and 9).
 
 Three non-negative fields on the free set F (zero off F): geometry g (traversable bands near
-structure, boosted in narrow passages), mission flow f_m (the legs' guides, blurred) and
-inspection f_i (clearance-adaptive support around the poses, kept out from behind walls and
-softly suppressed where the mission flow is high). Each active field is normalised to a PMF over
-F on its own, and the PMFs are mixed with renormalised weights plus an eps-uniform floor.
+structure; with lam < 1 also boosted in narrow passages), mission flow f_m (the legs' guides,
+blurred) and inspection f_i (clearance-adaptive support around the poses, kept out from behind
+walls and softly suppressed where the mission flow is high). Each active field is normalised
+to a PMF over F on its own, and the PMFs are mixed with renormalised weights plus an
+eps-uniform floor.
 """
 
 from __future__ import annotations
@@ -36,7 +37,12 @@ class PriorConfig:
     sb: float = 1.5
     w_ref: float = 10.0
     w_min: float = 2.0
-    lam: float = 0.25
+    lam: float = 1.0
+    """Share of the band kept where nothing is narrow: g = b(C) (lam + (1 - lam) narrow).
+    1.0 (the adopted reading, docs/fidelity.md F3): g is the clearance band itself, so the
+    paper's "high- and intermediate-geometry bands" (k = 8 / 6) are the bands near structured
+    obstacles; the spec's first reading, 0.25 (narrowness-weighted), stays reachable as an
+    override (`priors.lam`)."""
     sigma_m: float = 2.0
     gamma_s: float = 0.7
 

@@ -145,7 +145,7 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
     ses.priors = build_mission_priors(grid, ses.d2, ses.poses, ses.guides, cfg.priors)
     times.priors += time.perf_counter() - t_prior
     if len(affected):
-        rm.try_pairs(rm.knn_pairs(affected, ses.k_for(rm.cells[affected])))
+        rm.connect_nodes(affected, ses.k_for(rm.cells[affected]))
 
     region = np.zeros(grid.shape, dtype=bool)
     mark_near(region, cells, r_rep)

@@ -86,7 +86,8 @@ def build_session(cfg: MiraConfig, grid: OccupancyGrid, poses: np.ndarray,
     taken = np.zeros(grid.shape, dtype=bool)
     taken[reserved[:, 0], reserved[:, 1]] = True
     cells = np.vstack([reserved, priors.draw(n0 - len(reserved), rng, taken)])
-    rm = Roadmap(grid, capacity=max(64, n0 + b_max + cfg.repair_nodes + 8))
+    rm = Roadmap(grid, capacity=max(64, n0 + b_max + cfg.repair_nodes + 8),
+                 neighbours=cfg.neighbours)
     rm.add_nodes(cells)
     h = math.sqrt(grid.free_count / max(n0, 1))
     samples = [guide_samples(g, cfg.guide_spacing * h) for g in guides]
