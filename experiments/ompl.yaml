@@ -8,9 +8,10 @@
 #     milestones OMPL adds per leg: 108 sampled + 12 pose milestones for 6 legs).
 #   time-matched, ceiling-exempt (node_ceiling null in their records): the tree planners.
 #     rrt (ours, <= 5000 iterations per leg, first solution) vs ompl-rrt-connect (first
-#     solution, <= 1 s per leg); rrt-star (ours, 8000 iterations per leg: median 0.70 s per
-#     6-leg mission in this campaign's pilot on 2 jobs, ~0.12 s per leg) vs ompl-rrt-star and
-#     ompl-bit-star, which optimise time_per_leg_s = 0.12 s per leg (their default is 0.05).
+#     solution, <= 1 s per leg); rrt-star (ours, 8000 iterations per leg: mean 87 ms per
+#     6-leg mission in this campaign on 2 jobs, about 15 ms per leg, since its nearest and
+#     near-set queries search the tree's cell grid) vs ompl-rrt-star and ompl-bit-star, which
+#     optimise for time_per_leg_s = 0.015 s per leg (their default is 0.05).
 title: "OMPL planners vs ours on the Exp.9 core (maze, rooms, random)"
 factor: planner implementation (ours vs OMPL 2.0.1), node-matched roadmaps, time-matched trees
 notes: >
@@ -51,5 +52,5 @@ conditions:
       - rrt                 # time-matched (first solution): rrt / ompl-rrt-connect
       - ompl-rrt-connect
       - rrt-star            # time-matched (optimising): rrt-star / ompl-rrt-star, ompl-bit-star
-      - {name: ompl-rrt-star, overrides: {time_per_leg_s: 0.12}}
-      - {name: ompl-bit-star, overrides: {time_per_leg_s: 0.12}}
+      - {name: ompl-rrt-star, overrides: {time_per_leg_s: 0.015}}
+      - {name: ompl-bit-star, overrides: {time_per_leg_s: 0.015}}

@@ -141,6 +141,8 @@ def test_plain_install_runs_validates_and_analyses_smoke(tmp_path):
             assert path.is_file() and path.stat().st_size > 0, path
     for fig in ("dumbbell.png", "raincloud.png"):
         assert (work / "results" / "smoke" / "figures" / fig).stat().st_size > 0
+    report = (work / "results" / "smoke" / "report.html").read_text()   # mira analyze writes it
+    assert "table4_pairwise_effects" in report and "data:image/png;base64," in report
     # an OMPL plug-in without the extra: one clear message naming it, exit 2
     map_file = work / "rooms.map"
     _run([mira, "maps", "generate", "rooms", "--seed", "1", "--out", map_file], work, env, 300)

@@ -309,3 +309,27 @@ def test_mira_plan_runs_a_program(study, capsys):
     code, _, err = run(["plan", study / "rooms.map", "--poses", "10,10;10,12", "--command",
                         "./no-such-program"], capsys)
     assert code == 2 and "not found" in err
+
+
+def test_ompl_planners_run_in_a_campaign_as_entry_point_plugins(study):
+    pytest.importorskip("ompl")
+    folder = study / "experiments"
+    (folder / "omplmini.yaml").write_text(
+        DEFINITION.split("    algorithms:")[0]
+        + "    algorithms:\n      - prm\n      - ompl-prm\n      - ompl-rrt-connect\n")
+    manifest = ensure_manifest("omplmini")
+    tokens = {r.algorithm: r.plugin for r in manifest.runs}
+    assert tokens["prm"] == ""
+    for name in ("ompl-prm", "ompl-rrt-connect"):
+        ref = PluginRef.from_token(tokens[name])
+        assert ref.kind == plugins.KIND_ENTRY_POINT and "ompl 2.0.1" in ref.version
+    summary = run_campaign(manifest, "results", jobs=1, progress=False, plugin_dir=folder)
+    assert summary.ran == 6 and summary.errors == 0
+    rows = pq.read_table(study / "results" / "omplmini" / "records").select(
+        ["algorithm", "status", "validated", "node_ceiling", "nodes_resident_max"]).to_pylist()
+    ompl = [r for r in rows if r["algorithm"].startswith("ompl-")]
+    assert len(ompl) == 4 and all(r["validated"] == (r["status"] == "ok") for r in ompl)
+    assert any(r["validated"] for r in ompl)
+    prm_ompl = [r for r in ompl if r["algorithm"] == "ompl-prm"]
+    assert all(r["node_ceiling"] == 120 and r["nodes_resident_max"] <= 120 for r in prm_ompl)
+    assert all(r["node_ceiling"] is None for r in ompl if r["algorithm"] == "ompl-rrt-connect")
