@@ -2,7 +2,7 @@
 # 3 maps x 4 target counts x 50 missions x 12 seeds x 7 algorithms = 50,400 records.
 title: "Exp.1 Scaling with target count"
 factor: target count
-runtime: "6.1 min, 2 jobs, with validate and analyze"
+runtime: "6.1 min, 2 jobs"
 notes: >
   No resident-node ceiling: MIRA-PRM starts from N0 = 420 with B_max = 80, PRM/PRM* use 420
   nodes. HG-PRM and A* are the two algorithms the paper does not name [INF].

@@ -3,7 +3,7 @@
 # per-query records: 27,648 records.
 title: "Exp.2 Repeated queries (closed patrol, 6 epochs x 8 queries)"
 factor: query index (1..48, within each run)
-runtime: "8 s, 2 jobs, with validate and analyze"
+runtime: "8 s, 2 jobs"
 notes: >
   [DC] A mission of 7 targets gives 8 poses (q0 included); epoch e runs the legs
   (p_j, p_(j+1) mod 8), j = 0..7, and the roadmap persists over all 48 queries. N0 = n = 70 for

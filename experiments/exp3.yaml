@@ -5,7 +5,7 @@ factor: resident-node ceiling N_max
 notes: >
   The ceiling binds MIRA-PRM, PRM, PRM*, Mission-static and Structure-PRM; HG-PRM and LE-HG-PRM
   are ceiling-exempt [P] (their records carry the ceiling label with node_ceiling null).
-runtime: "3.5 min, 2 jobs, with validate and analyze"
+runtime: "3.5 min, 2 jobs"
 protocol:
   deadline_s: 60
   par_factor: 2

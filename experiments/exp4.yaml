@@ -2,7 +2,7 @@
 # 4 patterns x 50 missions x 12 seeds x 6 algorithms = 14,400 records.
 title: "Exp.4 Target distribution"
 factor: mission pattern
-runtime: "2.0 min, 2 jobs, with validate and analyze"
+runtime: "2.0 min, 2 jobs"
 protocol:
   deadline_s: 60
   par_factor: 2

@@ -3,7 +3,7 @@
 # records: 7,680 records.
 title: "Exp.5 Local repair vs full rebuild"
 factor: closure event
-runtime: "9 s, 2 jobs, with validate and analyze"
+runtime: "9 s, 2 jobs"
 notes: >
   The closure is applied before stage 5 (before_leg 4, 0-based): stages 1-4 before the change,
   5-8 after; the event leg is stage 5. Method = profile: default (local repair) or full-rebuild.

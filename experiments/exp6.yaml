@@ -2,7 +2,7 @@
 # 50 missions x 12 seeds x 10 labelled configuration rows = 6,000 records.
 title: "Exp.6 Ablation (cumulative and leave-one-out)"
 factor: configuration
-runtime: "29 s, 2 jobs, with validate and analyze"
+runtime: "29 s, 2 jobs"
 notes: >
   10 labelled rows [DC]: 5 cumulative (Uniform -> +structure -> +inspection -> +mission flow ->
   full) and 5 leave-one-out (the full model repeated as the reference, then minus structure,

@@ -2,7 +2,7 @@
 # 3 maps x 30 missions x 8 seeds x 11 algorithms = 7,920 records.
 title: "Exp.7 Cross-family comparison"
 factor: planner family (profiles, not matched)
-runtime: "1.7 min, 2 jobs, with validate and analyze"
+runtime: "1.7 min, 2 jobs"
 protocol:
   deadline_s: 60
   par_factor: 2

@@ -2,7 +2,7 @@
 # mira_prm.md section 9). 4 factors x 5 levels x 20 missions x 8 seeds = 3,200 records.
 title: "Exp.8 Parameter sensitivity"
 factor: eps, tau0, mission mass w_m, B_max (5 levels each, one at a time)
-runtime: "16 s, 2 jobs, with validate and analyze"
+runtime: "16 s, 2 jobs"
 notes: >
   N0 = 100 [DC] (mira_prm.md section 5); the default is the middle level of each factor
   (eps 0.15, tau0 0.35, w_m 0.54, B_max 80), so the default configuration runs once per factor.

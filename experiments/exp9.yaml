@@ -10,7 +10,7 @@ notes: >
   n = N_max; LE-HG-PRM (frozen profile, 120 nodes per query) is ceiling-exempt. The resource
   subset reuses the core's ceiling-120 points; its labels resource-72 / resource-168 keep the
   run keys distinct.
-runtime: "6 s, 2 jobs, with validate and analyze"
+runtime: "6 s, 2 jobs"
 protocol:
   deadline_s: 60
   par_factor: 2

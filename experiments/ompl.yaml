@@ -21,7 +21,7 @@ notes: >
   (clearQuery between legs); the trees are rebuilt per leg. Analysis compare: Table S1-style
   success, robust success, mean time and A*-reference ratio per algorithm, and the same with
   topology-stratified map-cluster bootstrap 95% CIs.
-runtime: "3.3 min, 2 jobs"
+runtime: "2 min, 2 jobs"
 analysis: compare
 protocol:
   deadline_s: 60

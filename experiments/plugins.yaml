@@ -7,7 +7,7 @@
 title: "Plug-ins: a Python class and a JSON Lines program beside A* and PRM (Exp.9 core maps)"
 factor: algorithm
 analysis: compare
-runtime: "15 s, 2 jobs"
+runtime: "5 s, 2 jobs"
 protocol:
   deadline_s: 60
   par_factor: 2
