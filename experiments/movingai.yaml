@@ -13,7 +13,7 @@ notes: >
   ceiling-exempt and runs in every condition; its run keys, and so its random streams, differ
   by condition, so its three rows are three independent samples of one planner.
   Run time: LE-HG-PRM takes 389 s of the 460 s planning time.
-runtime: "8.5 min, 2 jobs"
+runtime: "4.1 min, 2 jobs"
 protocol:
   deadline_s: 60
   par_factor: 2

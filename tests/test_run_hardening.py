@@ -376,3 +376,23 @@ def test_dead_worker_becomes_an_error_record(capsys, tmp_path, monkeypatch, smok
     monkeypatch.delenv(WORKER_EXIT_ENV)  # the cause is gone: --retry-errors reruns it
     code, out, _ = run([*args, "--retry-errors"], capsys)
     assert code == 0 and "1 runs done, 15 already recorded, 0 errors" in out
+
+
+def test_a_ceiling_above_the_free_cells_binds_at_the_free_cell_count():
+    """A campaign's ceiling larger than a small map (movingai's 32x32 maps at 1000) is not an
+    error: the roadmap holds every free cell, and the record keeps the design's ceiling."""
+    import numpy as np
+
+    from mira.evaluate.mission import evaluate_mission
+    from mira.grid.occupancy import OccupancyGrid
+
+    free = np.ones((6, 8), dtype=bool)
+    free[2:4, 3] = False
+    grid = OccupancyGrid(free)
+    poses = np.array([[0, 0], [5, 7], [0, 7]])
+    for alg in ("prm", "prm-star", "mira-prm"):
+        ev = evaluate_mission(grid, poses, alg, np.random.default_rng(0), node_ceiling=100)
+        assert ev.node_ceiling == 100 and ev.validated, alg
+        assert ev.result.counters.nodes_resident_max <= grid.free_count == 46
+    prm = evaluate_mission(grid, poses, "prm", np.random.default_rng(0), node_ceiling=100)
+    assert prm.result.counters.nodes_resident_max == grid.free_count

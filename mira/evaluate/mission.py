@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 
 from mira.campaign.spec import DEADLINE_S, PAR_FACTOR, par2
-from mira.errors import InputError
 from mira.evaluate.reference import ReferenceLeg, reference_legs
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import Budget, MapUpdate, MissionResult
@@ -167,10 +166,11 @@ def planning_call(grid: OccupancyGrid, algorithm: str, *, profile: str | None = 
     if callable(prepare):  # e.g. an external program's start-up, like warm_up(): untimed
         prepare()
     node_ceiling = spec.bound_ceiling(node_ceiling)
-    if node_ceiling is not None and node_ceiling > grid.free_count:
-        raise InputError(f"node ceiling {node_ceiling:,d} is more than the map's "
-                         f"{grid.free_count:,d} free cells")
-    return PlanningCall(planner, fresh_grid(grid), Budget(node_ceiling=node_ceiling),
+    # A roadmap cannot hold more nodes than the map has free cells: a campaign's ceiling above
+    # that binds at the free-cell count (the record keeps the ceiling the design names, so a
+    # small map stays in its ceiling's group; `mira plan --ceiling` refuses such a ceiling).
+    binding = None if node_ceiling is None else min(node_ceiling, grid.free_count)
+    return PlanningCall(planner, fresh_grid(grid), Budget(node_ceiling=binding),
                         node_ceiling, updates)
 
 
