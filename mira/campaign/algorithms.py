@@ -17,14 +17,16 @@ import shlex
 from dataclasses import dataclass, field
 from typing import Any
 
-from mira.campaign.checks import _at, _Ctx, _is_int, _items, _mapping, _show, _unique
+from mira.campaign.checks import _at, _Ctx, _items, _mapping, _show, _unique
 from mira.campaign.spec import canonical_overrides
 from mira.planners.registry import (
+    PlannerSpec,
     get_spec,
     make_planner,
     parameter_default,
     register_plugin,
 )
+from mira.util.numbers import is_int
 
 _ALGORITHM_KEYS = ("name", "profile", "overrides", "entry", "command", "honours_ceiling")
 
@@ -79,7 +81,7 @@ def _command_argv(ctx: _Ctx, value: Any, where: str) -> list[str]:
     return value
 
 
-def _register_plugin(ctx: _Ctx, doc: dict, where: str) -> None:
+def _register_plugin(ctx: _Ctx, doc: dict, where: str) -> PlannerSpec:
     """Load the plug-in an entry names (`entry` or `command`) under its `name`."""
     if "entry" in doc and "command" in doc:
         ctx.fail(where, "give either entry (module:Class) or command, not both")
@@ -90,18 +92,18 @@ def _register_plugin(ctx: _Ctx, doc: dict, where: str) -> None:
     if "entry" in doc:
         if not isinstance(doc["entry"], str):
             ctx.fail(_at(where, "entry"), f"must be module:Class, got {_show(doc['entry'])}")
-        ctx.wrap(_at(where, "entry"), lambda: register_plugin(
+        spec = ctx.wrap(_at(where, "entry"), lambda: register_plugin(
             name, entry=doc["entry"], base_dir=ctx.path.parent))
     else:
         argv = _command_argv(ctx, doc["command"], _at(where, "command"))
         flag = doc.get("honours_ceiling", False)
         if not isinstance(flag, bool):
             ctx.fail(_at(where, "honours_ceiling"), f"must be true or false, got {_show(flag)}")
-        ctx.wrap(_at(where, "command"), lambda: register_plugin(
+        spec = ctx.wrap(_at(where, "command"), lambda: register_plugin(
             name, command=argv, honours_ceiling=flag, base_dir=ctx.path.parent))
-    token = get_spec(name).plugin.token
-    if ctx.plugins.setdefault(name, token) != token:
+    if ctx.plugins.setdefault(name, spec.plugin.token) != spec.plugin.token:
         ctx.fail(where, f"plug-in name '{name}' names another plug-in earlier in this file")
+    return spec
 
 
 def _parse_entry(ctx: _Ctx, value: Any, where: str) -> AlgorithmEntry:
@@ -113,10 +115,11 @@ def _parse_entry(ctx: _Ctx, value: Any, where: str) -> AlgorithmEntry:
     if not isinstance(doc["name"], str):
         ctx.fail(name_where, f"must be an algorithm name, got {_show(doc['name'])}")
     if "entry" in doc or "command" in doc:
-        _register_plugin(ctx, doc, where)
+        spec = _register_plugin(ctx, doc, where)
     elif "honours_ceiling" in doc:
         ctx.fail(_at(where, "honours_ceiling"), "only for a command")
-    spec = ctx.wrap(name_where, lambda: get_spec(doc["name"]))
+    else:
+        spec = ctx.wrap(name_where, lambda: get_spec(doc["name"]))
     profile = doc.get("profile", spec.profile)
     if profile not in spec.profiles:
         ctx.fail(_at(where, "profile"), f"unknown profile {_show(profile)} for algorithm "
@@ -142,7 +145,7 @@ def _type_error(default: Any, value: Any) -> str | None:
     if isinstance(default, bool):
         return None if isinstance(value, bool) else "must be true or false"
     if isinstance(default, int):
-        return None if _is_int(value) else "must be an integer"
+        return None if is_int(value) else "must be an integer"
     if isinstance(default, float):
         return None if isinstance(value, int | float) and not isinstance(value, bool) \
             else "must be a number"

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable
-from numbers import Integral, Real
+from numbers import Real
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -17,6 +17,7 @@ import yaml
 
 from mira.campaign.spec import LIMITS
 from mira.errors import InputError
+from mira.util.numbers import is_int
 
 # ---------------------------------------------------------------------------- field checks
 
@@ -74,13 +75,9 @@ def _show(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _is_int(value: Any) -> bool:
-    return isinstance(value, Integral) and not isinstance(value, bool)
-
-
 def _int(ctx: _Ctx, value: Any, where: str, minimum: int = 1) -> int:
     """An integer >= minimum (booleans are not integers)."""
-    if not _is_int(value) or value < minimum:
+    if not is_int(value) or value < minimum:
         kind = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
         ctx.fail(where, f"must be {kind}, got {_show(value)}")
     return int(value)
@@ -129,7 +126,7 @@ def _unique(ctx: _Ctx, values: list, where: str) -> tuple:
 
 def _seeds(ctx: _Ctx, value: Any, where: str) -> tuple[int, ...]:
     """Planner seeds: a count n (seeds 0..n-1) or an explicit list of non-negative integers."""
-    if _is_int(value):
+    if is_int(value):
         count = _int(ctx, value, where)
         if count > ctx.limits.seeds:
             ctx.fail(where, f"{count:,d} seeds is more than the limit of {ctx.limits.seeds:,d} "

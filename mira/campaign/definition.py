@@ -21,7 +21,6 @@ from mira.campaign.checks import (
     _at,
     _Ctx,
     _int,
-    _is_int,
     _items,
     _mapping,
     _number,
@@ -42,6 +41,7 @@ from mira.campaign.spec import (
 from mira.errors import InputError
 from mira.grid.families import generate_map, get_family, make_params
 from mira.grid.missions import PATTERNS
+from mira.util.numbers import is_int
 
 DEFAULT_DIR = Path("experiments")
 DEFAULT_SIZE = (96, 128)
@@ -317,7 +317,7 @@ def _parse_condition(ctx: _Ctx, value: Any, where: str, plan: MissionPlan,
     algs = _condition_algorithms(ctx, doc, where, default_algs)
     ceiling = doc.get("node_ceiling")
     n_targets, pattern = doc.get("n_targets"), doc.get("pattern")
-    if n_targets is not None and (not _is_int(n_targets) or n_targets not in plan.n_targets):
+    if n_targets is not None and (not is_int(n_targets) or n_targets not in plan.n_targets):
         ctx.fail(_at(where, "n_targets"), f"must be one of missions.n_targets "
                                           f"{list(plan.n_targets)}, got {_show(n_targets)}")
     if pattern is not None and pattern not in plan.patterns:

@@ -36,6 +36,7 @@ from PIL import Image
 from mira.errors import InputError
 from mira.grid.occupancy import OccupancyGrid
 from mira.util.atomic import write_atomic, write_text_atomic
+from mira.util.numbers import is_int
 
 SUPPORTED_SUFFIXES: tuple[str, ...] = (".npy", ".map", ".yaml", ".yml", ".png", ".pgm")
 SAVE_SUFFIXES: tuple[str, ...] = (".npy", ".map")
@@ -430,7 +431,7 @@ def _closure_cells(cells: Any, event: str, sidecar: Path,
     if not isinstance(cells, list):
         raise InputError(f"{where}: expected a list of [row, col] pairs")
     for i, cell in enumerate(cells):
-        if not (isinstance(cell, list) and len(cell) == 2 and all(_is_int(v) for v in cell)):
+        if not (isinstance(cell, list) and len(cell) == 2 and all(is_int(v) for v in cell)):
             raise InputError(f"{where}: cell {i} must be a [row, col] pair of integers, "
                              f"got {cell!r}")
         if cell[0] < 0 or cell[1] < 0 or (
@@ -441,9 +442,6 @@ def _closure_cells(cells: Any, event: str, sidecar: Path,
     return np.array(cells, dtype=np.int64).reshape(-1, 2)
 
 
-def _is_int(value: Any) -> bool:
-    """True for a JSON integer (bools excluded)."""
-    return isinstance(value, int) and not isinstance(value, bool)
 
 
 _READERS: dict[str, Callable[[Path], OccupancyGrid]] = {

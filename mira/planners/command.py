@@ -59,6 +59,7 @@ from mira.planners.base import (
     failed_leg,
 )
 from mira.planners.geometry.collision import polyline_length
+from mira.util.numbers import is_int
 
 PROTOCOL_VERSION = 1
 RESPONSE_STATUSES = (STATUS_OK, STATUS_FAILED, STATUS_TIMEOUT)
@@ -342,10 +343,6 @@ def _request(map_path: Path, grid: OccupancyGrid, poses: np.ndarray, seed: int,
     return (json.dumps(doc, separators=(",", ":")) + "\n").encode()
 
 
-def _is_int(x: object) -> bool:
-    return isinstance(x, int) and not isinstance(x, bool)
-
-
 class CommandPlanner:
     """An external planner program over JSON Lines (docs/planner-protocol.md).
 
@@ -490,7 +487,7 @@ class CommandPlanner:
             got = len(raw_legs) if isinstance(raw_legs, list) else type(raw_legs).__name__
             raise bad(f"answered {got} legs for a mission of {n_legs} (one list of [row, col] "
                       "waypoints per leg)")
-        leg_reason = reason or (REASON_DEADLINE if status == STATUS_TIMEOUT else REASON_NO_PATH)
+        reason = reason or (REASON_DEADLINE if status == STATUS_TIMEOUT else REASON_NO_PATH)
         legs = []
         for j, raw in enumerate(raw_legs):
             cells = self._cells(raw)
@@ -499,7 +496,7 @@ class CommandPlanner:
             if len(cells) == 0:
                 if status == STATUS_OK:
                     raise bad(f"answered status ok with an empty leg {j + 1}")
-                legs.append(failed_leg(leg_reason))
+                legs.append(failed_leg(reason))
             else:
                 legs.append(LegResult(success=True, waypoints=cells,
                                       length=polyline_length(cells)))
@@ -509,12 +506,8 @@ class CommandPlanner:
                 isinstance(v, str | int | float | bool) for v in diagnostics.values()):
             raise bad("answered diagnostics that are not an object of strings, numbers and "
                       "booleans")
-        if status == STATUS_OK:
-            reason = None
-        elif reason is None:
-            reason = REASON_DEADLINE if status == STATUS_TIMEOUT else REASON_NO_PATH
-        return MissionResult(status, reason, legs, counters, TimeBreakdown(),
-                             diagnostics=dict(diagnostics))
+        return MissionResult(status, None if status == STATUS_OK else reason, legs, counters,
+                             TimeBreakdown(), diagnostics=dict(diagnostics))
 
     @staticmethod
     def _cells(raw: object) -> np.ndarray | None:
@@ -523,7 +516,7 @@ class CommandPlanner:
             return None
         for cell in raw:
             if not (isinstance(cell, list) and len(cell) == 2 and all(
-                    _is_int(v) and -2**63 <= v < 2**63 for v in cell)):
+                    is_int(v) and -2**63 <= v < 2**63 for v in cell)):
                 return None
         return np.array(raw, dtype=np.int64).reshape(-1, 2)
 
@@ -536,7 +529,7 @@ class CommandPlanner:
         for name in _COUNTER_NAMES:
             if name in raw:
                 value = raw[name]
-                if not (_is_int(value) and value >= 0) and not (
+                if not (is_int(value) and value >= 0) and not (
                         isinstance(value, float) and value.is_integer() and value >= 0
                         and math.isfinite(value)):
                     raise bad(f"answered counter '{name}' that is not a non-negative integer")

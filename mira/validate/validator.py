@@ -139,16 +139,9 @@ COORD_LIMIT = 2**31
 def _as_leg(leg: object) -> np.ndarray | None:
     """The leg as (k, 2) int64, or None when it is not a list of finite integer pairs that
     fit the records' int32 coordinates (such a leg is an invalid path, never an error)."""
-    if isinstance(leg, np.ndarray | list):  # the common case: already integer pairs
-        try:
-            fast = np.asarray(leg)
-        except (TypeError, ValueError, OverflowError):
-            fast = None
-        if fast is not None and fast.dtype.kind in "iu" and fast.ndim == 2 and \
-                fast.shape[1] == 2 and (fast.size == 0 or int(np.abs(fast).max()) < COORD_LIMIT) \
-                and not (isinstance(leg, list) and any(  # NumPy reads True as 1: refuse it
-                    isinstance(v, bool | np.bool_) for pair in leg for v in pair)):
-            return fast.astype(np.int64, copy=False)
+    if isinstance(leg, np.ndarray) and leg.dtype.kind in "iu" and leg.ndim == 2 and \
+            leg.shape[1] == 2 and (leg.size == 0 or int(np.abs(leg).max()) < COORD_LIMIT):
+        return leg.astype(np.int64, copy=False)  # a planner's or a record's legs: no value loop
     try:
         arr = np.asarray(leg, dtype=object)
         if arr.size == 0:

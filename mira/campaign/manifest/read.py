@@ -45,6 +45,7 @@ from mira.campaign.manifest.schema import (
 from mira.campaign.spec import MapSpec, Protocol, RunSpec
 from mira.errors import InputError
 from mira.grid.occupancy import OccupancyGrid
+from mira.util.numbers import is_int
 
 _INT_PROTOCOL_FIELDS = frozenset({"seeds_per_unit", "resamples"})
 _SHA_RE = re.compile(r"[0-9a-f]{64}")
@@ -149,7 +150,7 @@ def _check_doc(doc: Any, path: Path) -> None:
     counts = doc.get("counts")
     need(isinstance(counts, dict), "field 'counts' must be a mapping")
     for key in ("maps", "missions", "run_keys", "expected_records"):
-        need(_is_int(counts.get(key)), f"field 'counts.{key}' must be an integer")
+        need(is_int(counts.get(key)), f"field 'counts.{key}' must be an integer")
     need(isinstance(doc.get("summary", {}), dict), "field 'summary' must be a mapping")
     files = doc.get("files")
     need(isinstance(files, dict), "field 'files' must be a mapping")
@@ -157,11 +158,6 @@ def _check_doc(doc: Any, path: Path) -> None:
         need(isinstance(files.get(name), str) and bool(_SHA_RE.fullmatch(files[name])),
              f"field 'files' must give the SHA-256 of {name}")
     _protocol(doc, path.parent)
-
-
-def _is_int(value: Any) -> bool:
-    """True for an int that is not a bool."""
-    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def _protocol(doc: dict, directory: Path) -> Protocol:
@@ -175,7 +171,7 @@ def _protocol(doc: dict, directory: Path) -> Protocol:
     for name, value in dataclasses.asdict(protocol).items():
         integral = name in _INT_PROTOCOL_FIELDS
         ok = (value is None and name == "seeds_per_unit") or (
-            _is_int(value) if integral else isinstance(value, int | float)
+            is_int(value) if integral else isinstance(value, int | float)
             and not isinstance(value, bool))
         if not ok:
             kind = "an integer" if integral else "a number"

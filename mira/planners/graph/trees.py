@@ -265,10 +265,12 @@ def propagate_cost(child: np.ndarray, sibling: np.ndarray, cost: np.ndarray, v: 
 
 @njit(cache=True, nogil=True)
 def near_set(nodes: np.ndarray, n: int, slot: np.ndarray, r: int, c: int, radius: float,
-             cost: np.ndarray, idx: np.ndarray, dist: np.ndarray, key: np.ndarray) -> int:
+             cost: np.ndarray, idx: np.ndarray, dist: np.ndarray, key: np.ndarray,
+             found: np.ndarray) -> int:
     """Nodes within `radius` of (r, c), sorted by cost(v) + |v - x| (stable in node index);
     returns the count. A large tree is searched in the radius's box of the `slot` grid (the
-    nodes found there visited in index order, as the scan visits them).
+    nodes found there, gathered in the scratch array `found`, visited in index order, as the
+    scan visits them).
 
     Fills idx / dist / key[:count] with the node, its distance and cost(v) + distance.
     """
@@ -277,13 +279,14 @@ def near_set(nodes: np.ndarray, n: int, slot: np.ndarray, r: int, c: int, radius
         order = np.arange(n)
     else:
         h = int(np.floor(radius))
-        found = []
+        nf = 0
         for rr in range(max(r - h, 0), min(r + h, slot.shape[0] - 1) + 1):
             for cc in range(max(c - h, 0), min(c + h, slot.shape[1] - 1) + 1):
                 i = slot[rr, cc]
                 if 0 <= i < n:
-                    found.append(i)
-        order = np.sort(np.array(found, dtype=np.int64)) if found else np.empty(0, np.int64)
+                    found[nf] = i
+                    nf += 1
+        order = np.sort(found[:nf])
     m = 0
     for i in order:
         dr = nodes[i, 0] - r
@@ -324,6 +327,7 @@ def rrt_star_chunk(free: np.ndarray, nodes: np.ndarray, parent: np.ndarray, cost
     key = np.empty(cap, dtype=np.float64)
     seg = np.zeros(cap, dtype=np.int8)  # 0 unknown, 1 free, -1 blocked (x_new <-> near node)
     stack = np.empty(cap, dtype=np.int64)
+    found = np.empty(cap, dtype=np.int64)  # near_set's scratch
     for k in range(samples.shape[0]):
         stats[ITERATIONS] += 1
         n = stats[N_NODES]
@@ -335,7 +339,7 @@ def rrt_star_chunk(free: np.ndarray, nodes: np.ndarray, parent: np.ndarray, cost
             continue
         n1 = n + 1
         radius = min(gamma * np.sqrt(np.log(n1) / n1), eta)
-        m = near_set(nodes, n, slot, nr, nc, radius, cost, idx, dist, key)
+        m = near_set(nodes, n, slot, nr, nc, radius, cost, idx, dist, key, found)
         best = i_near
         best_c = cost[i_near] + _dist(xr, xc, nr, nc)
         for q in range(m):
