@@ -116,7 +116,7 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     from mira.analysis.analyze import analyze
     from mira.campaign.definition import load_definition
     from mira.errors import InputError
-    from mira.records.io import read_frame, require_usable_results
+    from mira.records.io import read_usable_records
     from mira.records.schema import records_dir
 
     path = experiment_path(experiment, experiments_dir)
@@ -124,7 +124,7 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     kind = definition.analysis or path.stem
     directory = manifest_dir(path.stem, manifests_dir)
     manifest = load_manifest(directory)
-    require_usable_results(Path(results_dir), manifest.experiment)
+    table = read_usable_records(Path(results_dir), manifest.experiment)  # read once, used below
     rdir = records_dir(Path(results_dir), manifest.experiment)
     if not rdir.exists():
         raise InputError(f"no records for {manifest.experiment} in {rdir}: run "
@@ -134,7 +134,7 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     if blocking:
         raise InputError(f"{manifest.experiment}: `mira validate` finds {len(blocking)} "
                          f"problem(s), e.g. {blocking[0]}")
-    records = read_frame(rdir)
+    records = table.to_pandas()
     result = analyze(kind, records, manifest.protocol,
                      Path(results_dir) / manifest.experiment, resamples=resamples, seed=seed,
                      allow_incomplete=allow_incomplete, expected_keys=manifest.runs)

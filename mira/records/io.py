@@ -224,20 +224,44 @@ def results_layout_problem(results_dir: str | Path, experiment: str) -> str | No
     return None
 
 
-def require_usable_results(results_dir: str | Path, experiment: str) -> None:
-    """InputError, naming the file and the way out, when an experiment's results cannot be
-    read: a results path that is a file, or part files that are unreadable or foreign."""
+def _records_of(results_dir: str | Path, experiment: str) -> Path:
+    """results/EXP/records; InputError when a results path is a file."""
     problem = results_layout_problem(results_dir, experiment)
     if problem:
         raise InputError(problem)
-    records = Path(results_dir) / experiment / "records"
-    bad = bad_parts(records)
-    if not bad:
-        return
+    return Path(results_dir) / experiment / "records"
+
+
+def _unusable(records: Path, bad: list[tuple[Path, str]]) -> InputError:
+    """The error naming the unusable part files and `mira repair`."""
     shown = "; ".join(f"{p} ({reason})" for p, reason in bad[:3])
     more = f" (+{len(bad) - 3} more)" if len(bad) > 3 else ""
-    raise InputError(f"{len(bad)} record part file(s) cannot be read: {shown}{more}; "
-                     f"{repair_hint(records)}")
+    return InputError(f"{len(bad)} record part file(s) cannot be read: {shown}{more}; "
+                      f"{repair_hint(records)}")
+
+
+def require_usable_results(results_dir: str | Path, experiment: str) -> None:
+    """InputError, naming the file and the way out, when an experiment's results cannot be
+    read: a results path that is a file, or part files that are unreadable or foreign."""
+    records = _records_of(results_dir, experiment)
+    bad = bad_parts(records)
+    if bad:
+        raise _unusable(records, bad)
+
+
+def read_usable_records(results_dir: str | Path, experiment: str) -> pa.Table:
+    """`require_usable_results` and `read_records` in one read of each part file: every
+    record of the experiment, or the same InputError."""
+    records = _records_of(results_dir, experiment)
+    tables, bad = [], []
+    for path in part_files(records):
+        try:
+            tables.append(read_part(path))
+        except UnreadablePart as exc:
+            bad.append((path, exc.reason))
+    if bad:
+        raise _unusable(records, bad)
+    return pa.concat_tables(tables) if tables else SCHEMA.empty_table()
 
 
 def _free_name(directory: Path, name: str) -> Path:
