@@ -12,8 +12,10 @@ from pathlib import Path
 import numpy as np
 
 RESULTS_DIR = Path(os.environ.get("MIRA_BENCH_DIR", "results/bench"))
-SHARED = Path(os.environ.get("MIRA_SHARED", Path(__file__).resolve().parents[2] / "shared"))
-"""The read-only shared folder beside the checkout (as tests/_paths.py reads it)."""
+DATA = Path(__file__).resolve().parents[1] / "data"
+"""The project's own data folder (public maps with their sources and checksums)."""
+MOVINGAI_DIR = DATA / "maps" / "movingai"
+ROS_DIR = DATA / "maps" / "ros"
 
 
 def best_of(fn: Callable[[], object], repeat: int = 5) -> float:

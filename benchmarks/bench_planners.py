@@ -16,7 +16,7 @@ import statistics
 import zlib
 
 import numpy as np
-from _common import SHARED, report
+from _common import MOVINGAI_DIR, report
 
 from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import generate_map
@@ -27,7 +27,7 @@ from mira.warmup import warm_up
 from mira.workspace import ensure_manifest
 
 PATTERNS = ("cross-zone", "distributed", "clustered", "random")
-SHARED_MAPS = SHARED / "maps" / "movingai"
+SHARED_MAPS = MOVINGAI_DIR
 LARGE = ("room/8room_000", "random/random512-10-0", "maze/maze512-4-0")
 
 

@@ -1,7 +1,7 @@
-"""Where the read-only shared inputs live: ../shared beside the checkout (as in CI)."""
+"""Where the project's own data lives: the public maps shipped in data/maps/ of the checkout."""
 
-import os
 from pathlib import Path
 
-SHARED = Path(os.environ.get("MIRA_SHARED", Path(__file__).resolve().parents[2] / "shared"))
-MOVINGAI_DIR = SHARED / "maps" / "movingai"
+DATA = Path(__file__).resolve().parents[1] / "data"
+MOVINGAI_DIR = DATA / "maps" / "movingai"
+ROS_DIR = DATA / "maps" / "ros"
