@@ -55,7 +55,7 @@ def _refine_stages() -> None:
 
     from mira.planners.graph.roadmap import Roadmap
     from mira.planners.mira_prm.diagnose import diagnose
-    from mira.planners.mira_prm.fields import edt_sq, mark_near
+    from mira.planners.mira_prm.fields import edt_sq, mark_near, mark_near_free
     from mira.planners.mira_prm.placement import guide_chain
     from mira.planners.mira_prm.refine import evidence_aligned_refine
 
@@ -78,7 +78,10 @@ def _refine_stages() -> None:
     poly = guide.astype(np.int64)
     poly.setflags(write=False)  # guides are read-only
     chain = guide_chain(grid.free, poly, 8)  # the anytime profile's rounds
+    guide_chain(grid.free, poly, 8, 2)
     mark_near(np.zeros(grid.shape, dtype=bool), chain, 2.0)
+    mark_near_free(np.zeros(grid.shape, dtype=bool), grid.free, np.zeros(grid.shape, dtype=bool),
+                   chain, 2.0)
 
 
 def _planners() -> None:

@@ -116,6 +116,7 @@ def plan(
     updates = _closure_updates(map_path, grid, close, len(pose_arr) - 1, algorithm)
     rng = rng_for("plan", grid.digest(), format_poses(pose_arr), algorithm, seed)
     warm_up()
+    _prepare_with_notice(grid, algorithm, profile, ceiling)
     ev = evaluate_mission(grid, pose_arr, algorithm, rng, seed=seed, node_ceiling=ceiling,
                           deadline_s=deadline, profile=profile, updates=updates)
     doc = ev.to_json()
@@ -132,6 +133,31 @@ def plan(
         print_json(doc)
     else:
         typer.echo(_plan_text(doc))
+
+
+def _prepare_with_notice(grid, algorithm: str, profile: str | None,
+                         ceiling: int | None) -> None:
+    """Build the planner's per-map preparation (cached for the run that follows), saying so on
+    stderr when it takes more than a second (large maps)."""
+    import threading
+    import time
+
+    from mira.evaluate.mission import planning_call
+
+    call = planning_call(grid, algorithm, profile=profile, node_ceiling=ceiling)
+    t0 = time.perf_counter()
+    notice = threading.Timer(1.0, lambda: typer.echo(
+        f"preparing {grid.height:,d} x {grid.width:,d} map for {algorithm} "
+        "(clearance, components, guide pyramid; done once per map) ...", err=True))
+    notice.daemon = True
+    notice.start()
+    try:
+        call.prepare()
+    finally:
+        notice.cancel()
+    took = time.perf_counter() - t0
+    if took > 1.0:
+        typer.echo(f"map prepared in {took:.1f} s", err=True)
 
 
 def _roadmap_of(result):

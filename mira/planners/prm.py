@@ -30,6 +30,7 @@ from mira.planners.geometry.collision import polyline_length
 from mira.planners.geometry.shortcut import shortcut_path
 from mira.planners.graph.roadmap import NEIGHBOURS_CANDIDATES, Roadmap, RoadmapView
 from mira.planners.legwise import LegwisePlanner, Mission
+from mira.planners.prepared import prepared
 
 DEV_NODES = 420
 """Roadmap size without a ceiling (the development default; Exp.5's full rebuild has 420)."""
@@ -47,16 +48,42 @@ def unique_poses(poses: np.ndarray) -> np.ndarray:
     return poses[np.sort(first)]
 
 
+FREE_INDEX = "free-index"
+"""Per-map preparation of the uniform samplers: the sorted flat indices of the free cells."""
+
+
+def free_index(grid: OccupancyGrid) -> np.ndarray:
+    """The map's sorted flat free-cell indices, built once per map (`prepared`)."""
+    def build(g: OccupancyGrid) -> np.ndarray:
+        flat = np.flatnonzero(g.free)
+        flat.setflags(write=False)
+        return flat
+
+    return prepared(grid, FREE_INDEX, build)
+
+
 def sample_uniform(grid: OccupancyGrid, reserved: np.ndarray, count: int,
                    rng: np.random.Generator) -> np.ndarray:
-    """`count` distinct free cells outside `reserved`, uniformly without replacement."""
+    """`count` distinct free cells outside `reserved`, uniformly without replacement.
+
+    Draws positions among the free cells minus the reserved ones (in row-major order) and
+    maps them through the map's free index, skipping the reserved positions: the same cells
+    as drawing from an explicit list of the remaining free cells, without building one.
+    """
     if count <= 0:
         return np.empty((0, 2), dtype=np.int64)
-    mask = grid.free.copy()
-    mask[reserved[:, 0], reserved[:, 1]] = False
-    flat = np.flatnonzero(mask)
-    count = min(count, len(flat))
-    pick = flat[rng.choice(len(flat), size=count, replace=False)]
+    flat = free_index(grid)
+    res = np.asarray(reserved, dtype=np.int64).reshape(-1, 2)
+    res_flat = np.unique(res[:, 0] * grid.width + res[:, 1])
+    at = np.searchsorted(flat, res_flat)
+    hit = at < len(flat)
+    hit[hit] &= flat[at[hit]] == res_flat[hit]
+    skip = at[hit]  # sorted positions of the reserved free cells in `flat`
+    n = len(flat) - len(skip)
+    count = min(count, n)
+    pos = rng.choice(n, size=count, replace=False)
+    pos = pos + np.searchsorted(skip - np.arange(len(skip)), pos, side="right")
+    pick = flat[pos]
     return np.column_stack(np.unravel_index(pick, grid.shape)).astype(np.int64)
 
 
@@ -92,6 +119,10 @@ class PRMPlanner(LegwisePlanner):
     neighbours: str = NEIGHBOURS_CANDIDATES
     """How "k nearest" is read (graph.roadmap.NEIGHBOUR_RULES): the k nearest are the candidate
     pairs (the default), or "accepted": the nearest nodes until k edges are free."""
+
+    def prepare_map(self, grid: OccupancyGrid) -> None:
+        """Per-map preparation: the free-cell index its uniform sampler draws through."""
+        free_index(grid)
 
     def roadmap_size(self, budget: Budget) -> int:
         """n = the ceiling when there is one, else the profile's size."""
@@ -142,6 +173,7 @@ class PRMPlanner(LegwisePlanner):
         counters.collision_checks += rm.collision_checks
         result.diagnostics = {"k": self.k_for(rm.n)}
         result.artifacts = RoadmapView.of(rm, [], None)
+        rm.release()
 
 
 @dataclass
@@ -180,6 +212,7 @@ class PRMRebuildPlanner(PRMPlanner):
         counters.collision_checks += rm.collision_checks
         counters.nodes_resident_max = max(counters.nodes_resident_max, rm.resident_max)
         counters.edges = rm.n_edges
+        rm.release()
         if j == 0:
             counters.nodes_initial = rm.n
         return leg, False

@@ -37,6 +37,11 @@ from mira.planners.plugins import (
 from mira.planners.prm import PRMPlanner, PRMRebuildPlanner
 from mira.planners.rrt import MMDRRTPlanner, RRTPlanner, RRTStarParams, RRTStarPlanner
 
+SCALE_PROFILE = "scale"
+"""MIRA-PRM profile for large maps (beyond the paper): guides from the map's coarse pyramid
+(`MiraConfig.multires`), an unreachable leg told by the map's components, and a leg still
+unsolved after the paper's rounds refined as in `anytime` until the ceiling or the deadline
+binds, connecting with the paper's adaptive k."""
 ANYTIME_PROFILE = "anytime"
 """MIRA-PRM beyond the paper: an unsolved leg keeps refining until solved, out of nodes or out
 of time, and connects with at least PRM*'s k (see MiraConfig.anytime)."""
@@ -168,6 +173,8 @@ def _mira_profiles(name: str, config) -> dict[str, Callable[[], Planner]]:
     if config.feedback:
         profiles[ANYTIME_PROFILE] = lambda: MiraPRMPlanner(
             name, dataclasses.replace(config, anytime=True, connect_star=True), repair="local")
+        profiles[SCALE_PROFILE] = lambda: MiraPRMPlanner(
+            name, dataclasses.replace(config, anytime=True, multires=True), repair="local")
     return profiles
 
 

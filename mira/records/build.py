@@ -96,6 +96,8 @@ def record_from_evaluation(run: RunSpec, info: RunInfo, evaluation: Evaluation, 
     rec.update(
         status=res.status, failure_reason=res.failure_reason, validated=validated,
         wall_time_s=wall,
+        prep_cold_s=finite_or_none(evaluation.prep_cold_s),
+        prep_warm_s=finite_or_none(evaluation.prep_warm_s),
         par2_s=par2(wall, validated, evaluation.deadline_s, par_factor),
         path_length=finite_or_none(evaluation.path_length),
         reference_length=finite_or_none(evaluation.reference_length),

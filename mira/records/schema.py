@@ -41,6 +41,10 @@ _IDENTITY = [
 _OUTCOME = [
     _f("status", _STR, False), _f("failure_reason", _STR), _f("validated", _BOOL, False),
     _f("wall_time_s", _F64), _f("par2_s", _F64, False), _f("path_length", _F64),
+    # prep_cold_s: the planner's per-map preparation (planners.prepared) built from nothing;
+    # prep_warm_s: what this run spent obtaining it (a cache lookup when the map was already
+    # prepared in the worker). Both are outside wall_time_s; null in records written before.
+    _f("prep_cold_s", _F64), _f("prep_warm_s", _F64),
     _f("reference_length", _F64), _f("ref_ratio", _F64), _f("legs_completed", _I32, False),
 ]
 COUNTER_FIELDS = ("nodes_initial", "nodes_added", "nodes_resident_max", "edges",
@@ -53,7 +57,7 @@ LEG_FIELDS = ("leg_success", "leg_failure_reason", "leg_length", "leg_reference_
 PROVENANCE_FIELDS = ("mira_version", "git_commit", "git_dirty", "python_version",
                      "numpy_version", "host", "worker_pid", "started_at")
 TIMING_FIELDS = ("wall_time_s", "par2_s", *(f"t_{p}" for p in TIME_PHASES), "leg_time_s",
-                 "peak_mem_mb")
+                 "peak_mem_mb", "prep_cold_s", "prep_warm_s")
 """Fields that vary from one execution of the same key to the next (besides provenance and
 the `*_time_s` entries inside `events`)."""
 

@@ -32,26 +32,36 @@ def _octile(r: int, c: int, gr: int, gc: int) -> float:
 
 
 @njit(cache=True, nogil=True)
-def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[np.ndarray, int]:
-    """Optimal 8-connected grid path from (sr, sc) to (gr, gc): (cells (k, 2), expansions).
+def _passable(free: np.ndarray, r: int, c: int, forced: np.ndarray) -> bool:
+    """Free, or one of the `forced` cells (treated as free whatever the mask says)."""
+    if free[r, c]:
+        return True
+    for i in range(forced.shape[0]):  # noqa: SIM110 - numba compiles no generator
+        if forced[i, 0] == r and forced[i, 1] == c:
+            return True
+    return False
 
-    Returns an empty (0, 2) array when the goal is unreachable or an endpoint is blocked.
+
+@njit(cache=True, nogil=True)
+def astar_core(free: np.ndarray, sr: int, sc: int, gr: int, gc: int, forced: np.ndarray,
+               g: np.ndarray, f: np.ndarray, order: np.ndarray, parent: np.ndarray,
+               pos: np.ndarray, heap: np.ndarray, touched: np.ndarray
+               ) -> tuple[np.ndarray, int]:
+    """The A* of `astar_search` on caller-owned state arrays (each of size H W).
+
+    On entry g must be inf and pos -1 everywhere (f, order, parent and heap are written before
+    they are read). With a non-empty `touched` (size H W) every cell the search opened is
+    listed there and g and pos are restored on exit, so the arrays can be reused at a cost
+    proportional to the search, not the grid. `forced` cells count as free.
     """
     h_, w_ = free.shape
-    n = h_ * w_
     empty = np.empty((0, 2), dtype=np.int64)
     if not (0 <= sr < h_ and 0 <= sc < w_ and 0 <= gr < h_ and 0 <= gc < w_):
         return empty, 0
-    if not free[sr, sc] or not free[gr, gc]:
+    if not _passable(free, sr, sc, forced) or not _passable(free, gr, gc, forced):
         return empty, 0
-    # Only g and pos need initialising: f, order and parent are written before being read.
-    # pos: -1 = never opened, -2 = closed, >= 0 = index in the heap.
-    g = np.full(n, np.inf)
-    f = np.empty(n)
-    order = np.empty(n, dtype=np.int64)
-    parent = np.empty(n, dtype=np.int64)
-    pos = np.full(n, -1, dtype=np.int64)
-    heap = np.empty(n, dtype=np.int64)
+    track = touched.shape[0] > 0
+    n_touched = 0
     size = 0
     counter = 0
     start = sr * w_ + sc
@@ -63,6 +73,9 @@ def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[
     counter += 1
     heap[0] = start
     pos[start] = 0
+    if track:
+        touched[0] = start
+        n_touched = 1
     size = 1
     expansions = 0
     found = False
@@ -83,10 +96,10 @@ def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[
         for k in range(8):
             nr = r + _DR[k]
             nc = c + _DC[k]
-            if nr < 0 or nr >= h_ or nc < 0 or nc >= w_ or not free[nr, nc]:
+            if nr < 0 or nr >= h_ or nc < 0 or nc >= w_ or not _passable(free, nr, nc, forced):
                 continue
             if k >= 4:
-                if not free[nr, c] or not free[r, nc]:
+                if not _passable(free, nr, c, forced) or not _passable(free, r, nc, forced):
                     continue
                 step = 1.4142135623730951
             else:
@@ -105,23 +118,44 @@ def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[
                     heap[size] = nb
                     pos[nb] = size
                     size += 1
+                    if track:
+                        touched[n_touched] = nb
+                        n_touched += 1
                 _sift_up(heap, pos, f, g, order, pos[nb])
-    if not found:
-        return empty, expansions
-    length = 0
-    node = goal
-    while node != -1:
-        length += 1
-        node = parent[node]
-    out = np.empty((length, 2), dtype=np.int64)
-    node = goal
-    k = length - 1
-    while node != -1:
-        out[k, 0] = node // w_
-        out[k, 1] = node - (node // w_) * w_
-        node = parent[node]
-        k -= 1
+    out = empty
+    if found:
+        length = 0
+        node = goal
+        while node != -1:
+            length += 1
+            node = parent[node]
+        out = np.empty((length, 2), dtype=np.int64)
+        node = goal
+        k = length - 1
+        while node != -1:
+            out[k, 0] = node // w_
+            out[k, 1] = node - (node // w_) * w_
+            node = parent[node]
+            k -= 1
+    for i in range(n_touched):
+        g[touched[i]] = np.inf
+        pos[touched[i]] = -1
     return out, expansions
+
+
+@njit(cache=True, nogil=True)
+def astar_search(free: np.ndarray, sr: int, sc: int, gr: int, gc: int) -> tuple[np.ndarray, int]:
+    """Optimal 8-connected grid path from (sr, sc) to (gr, gc): (cells (k, 2), expansions).
+
+    Returns an empty (0, 2) array when the goal is unreachable or an endpoint is blocked.
+    """
+    n = free.shape[0] * free.shape[1]
+    # Only g and pos need initialising: f, order and parent are written before being read.
+    # pos: -1 = never opened, -2 = closed, >= 0 = index in the heap.
+    return astar_core(free, sr, sc, gr, gc, np.empty((0, 2), dtype=np.int64),
+                      np.full(n, np.inf), np.empty(n), np.empty(n, dtype=np.int64),
+                      np.empty(n, dtype=np.int64), np.full(n, -1, dtype=np.int64),
+                      np.empty(n, dtype=np.int64), np.empty(0, dtype=np.int64))
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ from mira.planners.graph.kernels import (
     component_labels,
     incremental_knn_pairs,
 )
+from mira.planners.prepared import grid_pool
 
 
 @njit(cache=True, nogil=True)
@@ -161,8 +162,11 @@ class Roadmap:
         self._cells = np.empty((max(capacity, 16), 2), dtype=np.int64)
         self._alive = np.zeros(max(capacity, 16), dtype=bool)
         self.n = 0
-        # Node index of the resident node at each cell (-1: none): vectorised lookups.
-        self._at = np.full(grid.shape, -1, dtype=np.int64)
+        # Node index of the resident node at each cell (-1: none): vectorised lookups. Borrowed
+        # from the shape's pool (all -1) and given back by `release`, so a roadmap costs what
+        # its nodes touch, not the map's area.
+        self._pool = grid_pool(grid.shape, "node_at", np.int64, -1)
+        self._at = self._pool.borrow()
         self._edges = np.empty((0, 2), dtype=np.int64)
         self._edge_alive = np.empty(0, dtype=bool)
         self._tested = np.empty(0, dtype=np.int64)
@@ -193,6 +197,15 @@ class Roadmap:
         view = self._at.view()
         view.setflags(write=False)
         return view
+
+    def release(self) -> None:
+        """Give the node index back to its pool (the roadmap cannot take nodes afterwards)."""
+        if self._at is None:
+            return
+        cells = self._cells[: self.n]
+        self._at[cells[:, 0], cells[:, 1]] = -1
+        self._pool.give_back(self._at)
+        self._at = None
 
     def index_of(self, cell: tuple[int, int]) -> int | None:
         """Node index of a resident node at `cell`, else None."""

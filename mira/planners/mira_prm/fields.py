@@ -30,17 +30,18 @@ def edt_sq(free: np.ndarray) -> np.ndarray:
     """
     h, w = free.shape
     f = np.empty((h, w), dtype=np.int64)
-    for c in range(w):
-        last = -1
-        for r in range(h):
+    last = np.full(w, -1, dtype=np.int64)  # the column pass, row by row (cache-friendly)
+    for r in range(h):
+        for c in range(w):
             if not free[r, c]:
-                last = r
-            f[r, c] = r - last
-        last = h
-        for r in range(h - 1, -1, -1):
+                last[c] = r
+            f[r, c] = r - last[c]
+    last[:] = h
+    for r in range(h - 1, -1, -1):
+        for c in range(w):
             if not free[r, c]:
-                last = r
-            v = last - r
+                last[c] = r
+            v = last[c] - r
             if v < f[r, c]:
                 f[r, c] = v
     out = np.empty((h, w), dtype=np.int64)
@@ -137,6 +138,27 @@ def mark_near(mask: np.ndarray, cells: np.ndarray, radius: float) -> None:
             for c in range(max(0, qc - rad), min(w, qc + rad + 1)):
                 if (r - qr) ** 2 + (c - qc) ** 2 <= r2:
                     mask[r, c] = True
+
+
+@njit(cache=True, nogil=True)
+def mark_near_free(mask: np.ndarray, free: np.ndarray, taken: np.ndarray, cells: np.ndarray,
+                   radius: float) -> int:
+    """Set `mask` on the free cells within `radius` of any given cell; returns how many of
+    them are not `taken` (each counted once). Costs what the discs cover, not the map."""
+    h, w = mask.shape
+    rad = int(np.floor(radius))
+    r2 = radius * radius
+    room = 0
+    for i in range(cells.shape[0]):
+        qr, qc = cells[i, 0], cells[i, 1]
+        for r in range(max(0, qr - rad), min(h, qr + rad + 1)):
+            for c in range(max(0, qc - rad), min(w, qc + rad + 1)):
+                if mask[r, c] or not free[r, c] or (r - qr) ** 2 + (c - qc) ** 2 > r2:
+                    continue
+                mask[r, c] = True
+                if not taken[r, c]:
+                    room += 1
+    return room
 
 
 # ------------------------------------------------------------------------------ geometry

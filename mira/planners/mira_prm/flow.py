@@ -12,7 +12,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from mira.planners.geometry.collision import supercover_cells
 from mira.planners.mira_prm.fields import _band, narrowness_at
+from mira.planners.prepared import grid_pool
 
 # ------------------------------------------------------------------------------ mission flow
 
@@ -27,7 +29,6 @@ def _reflect(i: int, n: int) -> int:
     return i if i < n else period - 1 - i
 
 
-@njit(cache=True, nogil=True)
 def leg_cells(polys: np.ndarray, starts: np.ndarray, h: int, w: int,
               count: np.ndarray) -> np.ndarray:
     """Unique supercover cells of each leg's guide polyline, with K(x) counted into `count`.
@@ -36,7 +37,18 @@ def leg_cells(polys: np.ndarray, starts: np.ndarray, h: int, w: int,
     meets a segment when its closed square does: 2 |dc (r - r0) - dr (c - c0)| <= |dr| + |dc|.
     Returns the (leg, cell) list as (n, 2) cells, one row per leg and distinct cell.
     """
-    stamp = np.full((h, w), -1, dtype=np.int64)
+    pool = grid_pool((h, w), "leg-stamp", np.int64, -1)
+    stamp = pool.borrow()
+    try:
+        return _leg_cells(polys, starts, h, w, count, stamp)
+    finally:
+        pool.give_back(stamp)
+
+
+@njit(cache=True, nogil=True)
+def _leg_cells(polys: np.ndarray, starts: np.ndarray, h: int, w: int, count: np.ndarray,
+               stamp: np.ndarray) -> np.ndarray:
+    """`leg_cells` on a caller's stamp array (all -1 on entry, and again on exit)."""
     out = np.empty((64, 2), dtype=np.int64)
     n = 0
     for j in range(starts.shape[0] - 1):
@@ -47,51 +59,87 @@ def leg_cells(polys: np.ndarray, starts: np.ndarray, h: int, w: int,
         for s in range(a, last):
             r0, c0 = polys[s, 0], polys[s, 1]
             r1, c1 = (polys[s + 1, 0], polys[s + 1, 1]) if b - a > 1 else (r0, c0)
-            dr, dc = r1 - r0, c1 - c0
-            lim = abs(dr) + abs(dc)
-            for r in range(min(r0, r1), max(r0, r1) + 1):
-                for c in range(min(c0, c1), max(c0, c1) + 1):
-                    if 2 * abs(dc * (r - r0) - dr * (c - c0)) > lim:
-                        continue
-                    if r < 0 or r >= h or c < 0 or c >= w or stamp[r, c] == j:
-                        continue
-                    stamp[r, c] = j
-                    count[r, c] += 1
-                    if n == out.shape[0]:
-                        bigger = np.empty((2 * n, 2), dtype=np.int64)
-                        bigger[:n] = out
-                        out = bigger
-                    out[n, 0] = r
-                    out[n, 1] = c
-                    n += 1
+            # The segment's supercover walked, then visited in row-major order: the cells a
+            # scan of its bounding box would meet, at the cost of the walk.
+            seg = supercover_cells(r0, c0, r1, c1)
+            c_lo = min(c0, c1)
+            span = max(c0, c1) - c_lo + 1
+            keys = (seg[:, 0] - min(r0, r1)) * span + (seg[:, 1] - c_lo)
+            for i in np.argsort(keys, kind="mergesort"):
+                r, c = seg[i, 0], seg[i, 1]
+                if r < 0 or r >= h or c < 0 or c >= w or stamp[r, c] == j:
+                    continue
+                stamp[r, c] = j
+                count[r, c] += 1
+                if n == out.shape[0]:
+                    bigger = np.empty((2 * n, 2), dtype=np.int64)
+                    bigger[:n] = out
+                    out = bigger
+                out[n, 0] = r
+                out[n, 1] = c
+                n += 1
+    for i in range(n):
+        stamp[out[i, 0], out[i, 1]] = -1
     return out[:n]
 
 
-@njit(cache=True, nogil=True)
 def row_blur(count: np.ndarray, cells: np.ndarray, wts: np.ndarray) -> np.ndarray:
     """The count field blurred along rows only (reflect boundary), scattered from its cells.
 
     R(r, c) = sum_a w[a] K(r, reflect(c + a)): cell y adds w[z - c] K(r, y) to R(r, c) for
-    every preimage z of y under the reflection.
+    every preimage z of y under the reflection. The array is borrowed from the shape's pool;
+    `release_row_blur` gives it back once the mission is done with it.
     """
-    h, w = count.shape
+    out = grid_pool(count.shape, "row-blur", np.float64, 0.0).borrow()
+    seen = grid_pool(count.shape, "row-seen", np.bool_, False)
+    mark = seen.borrow()
+    try:
+        _row_blur(count, cells, wts, out, mark, 1.0)
+    finally:
+        seen.give_back(mark)
+    return out
+
+
+def release_row_blur(out: np.ndarray, cells: np.ndarray, wts: np.ndarray) -> None:
+    """Zero the cells `row_blur(count, cells, wts)` wrote and give `out` back to its pool."""
+    if out.ndim != 2 or out.shape == (1, 1):
+        return
+    seen = grid_pool(out.shape, "row-seen", np.bool_, False)
+    mark = seen.borrow()
+    try:
+        _row_blur(np.zeros((1, 1), dtype=np.int32), cells, wts, out, mark, 0.0)
+    finally:
+        seen.give_back(mark)
+    grid_pool(out.shape, "row-blur", np.float64, 0.0).give_back(out)
+
+
+@njit(cache=True, nogil=True)
+def _row_blur(count: np.ndarray, cells: np.ndarray, wts: np.ndarray, out: np.ndarray,
+              seen: np.ndarray, scale: float) -> None:
+    """Add the row blur into `out` (all 0 on entry), or with scale 0 zero what it wrote.
+
+    `seen` must be all False on entry and is all False again on exit.
+    """
+    h, w = out.shape
     rad = (wts.shape[0] - 1) // 2
-    out = np.zeros((h, w), dtype=np.float64)
-    seen = np.zeros((h, w), dtype=np.bool_)
     buf = np.empty(2 * ((w + rad) // w + 3), dtype=np.int64)
     for i in range(cells.shape[0]):
         r, y = cells[i, 0], cells[i, 1]
         if seen[r, y]:
             continue
         seen[r, y] = True
-        k = float(count[r, y])
+        k = float(count[r, y]) if scale != 0.0 else 0.0
         for j in range(_preimages(y, w, rad, buf)):
             z = buf[j]
             for a in range(-rad, rad + 1):
                 c = z - a
                 if 0 <= c < w:
-                    out[r, c] += wts[a + rad] * k
-    return out
+                    if scale == 0.0:
+                        out[r, c] = 0.0
+                    else:
+                        out[r, c] += wts[a + rad] * k
+    for i in range(cells.shape[0]):
+        seen[cells[i, 0], cells[i, 1]] = False
 
 
 @njit(cache=True, nogil=True)

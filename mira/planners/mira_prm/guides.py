@@ -17,10 +17,11 @@ import numpy as np
 from numba import njit
 
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners.geometry.astar_grid import astar, astar_search
+from mira.planners.geometry.astar_grid import astar, astar_core
 from mira.planners.geometry.collision import dedupe_consecutive, polyline_length
 from mira.planners.mira_prm.fields import edt_sq
-from mira.planners.mira_prm.flow import leg_cells
+from mira.planners.mira_prm.flow import _leg_cells, leg_cells
+from mira.planners.prepared import grid_pool
 
 _EMPTY = np.empty((0, 2), dtype=np.int64)
 _EMPTY.setflags(write=False)
@@ -33,6 +34,8 @@ class Guide:
     polyline: np.ndarray
     length: float
     coarse: bool
+    factor: int = 2
+    """Block size of the coarse level the guide was searched on (coarse guides)."""
 
     @property
     def feasible(self) -> bool:
@@ -95,18 +98,24 @@ def _block_best(d2: np.ndarray, factor: int, i: int, j: int) -> np.ndarray:
 def _reaches(free: np.ndarray, factor: int, blocks: np.ndarray, sr: int, sc: int, tr: int,
              tc: int, to_block: bool) -> bool:
     """4-connected search from (sr, sc) inside the given coarse blocks: does it reach the
-    cell (tr, tc), or with `to_block` any cell of the block holding (tr, tc)?"""
+    cell (tr, tc), or with `to_block` any cell of the block holding (tr, tc)?
+
+    Its state covers only the blocks' bounding box, so a call costs what those blocks hold.
+    """
     h, w = free.shape
-    hc = -(-h // factor)
-    wc = -(-w // factor)
-    allowed = np.zeros((hc, wc), dtype=np.bool_)
+    b0, b1 = blocks[:, 0].min(), blocks[:, 0].max()
+    c0, c1 = blocks[:, 1].min(), blocks[:, 1].max()
+    allowed = np.zeros((b1 - b0 + 1, c1 - c0 + 1), dtype=np.bool_)
     for k in range(blocks.shape[0]):
-        allowed[blocks[k, 0], blocks[k, 1]] = True
-    seen = np.zeros((h, w), dtype=np.bool_)
+        allowed[blocks[k, 0] - b0, blocks[k, 1] - c0] = True
+    r_lo, c_lo = b0 * factor, c0 * factor
+    seen = np.zeros(((b1 - b0 + 1) * factor, (c1 - c0 + 1) * factor), dtype=np.bool_)
+    if not (b0 <= sr // factor <= b1 and c0 <= sc // factor <= c1):
+        return False
     stack = np.empty((blocks.shape[0] * factor * factor + 4, 2), dtype=np.int64)
     stack[0, 0] = sr
     stack[0, 1] = sc
-    seen[sr, sc] = True
+    seen[sr - r_lo, sc - c_lo] = True
     n = 1
     while n > 0:
         n -= 1
@@ -117,11 +126,14 @@ def _reaches(free: np.ndarray, factor: int, blocks: np.ndarray, sr: int, sc: int
         for k in range(4):
             rr = r + (1 if k == 0 else (-1 if k == 1 else 0))
             cc = c + (1 if k == 2 else (-1 if k == 3 else 0))
-            if rr < 0 or rr >= h or cc < 0 or cc >= w or seen[rr, cc] or not free[rr, cc]:
+            if rr < 0 or rr >= h or cc < 0 or cc >= w or not free[rr, cc]:
                 continue
-            if not allowed[rr // factor, cc // factor]:
+            br, bc = rr // factor - b0, cc // factor - c0
+            if br < 0 or br >= allowed.shape[0] or bc < 0 or bc >= allowed.shape[1]:
                 continue
-            seen[rr, cc] = True
+            if not allowed[br, bc] or seen[rr - r_lo, cc - c_lo]:
+                continue
+            seen[rr - r_lo, cc - c_lo] = True
             stack[n, 0] = rr
             stack[n, 1] = cc
             n += 1
@@ -143,7 +155,9 @@ def _with_corners(blocks: np.ndarray) -> np.ndarray:
 
 @njit(cache=True, nogil=True)
 def _coarse_leg(free: np.ndarray, d2: np.ndarray, cfree: np.ndarray, factor: int, sr: int,
-                sc: int, tr: int, tc: int) -> tuple[np.ndarray, bool]:
+                sc: int, tr: int, tc: int, g: np.ndarray, f: np.ndarray, order: np.ndarray,
+                parent: np.ndarray, pos: np.ndarray, heap: np.ndarray, touched: np.ndarray
+                ) -> tuple[np.ndarray, bool]:
     """Coarse A* (s and t blocks forced free) mapped to fine cells, s first and t last.
 
     Returns (polyline, local): an empty polyline when the coarse grid has no path; `local` is
@@ -152,10 +166,10 @@ def _coarse_leg(free: np.ndarray, d2: np.ndarray, cfree: np.ndarray, factor: int
     otherwise only a fine search can tell whether the leg is feasible at all.
     """
     cs_r, cs_c, ct_r, ct_c = sr // factor, sc // factor, tr // factor, tc // factor
-    forced = cfree.copy()
-    forced[cs_r, cs_c] = True
-    forced[ct_r, ct_c] = True
-    path, _ = astar_search(forced, cs_r, cs_c, ct_r, ct_c)
+    forced = np.empty((2, 2), dtype=np.int64)
+    forced[0, 0], forced[0, 1], forced[1, 0], forced[1, 1] = cs_r, cs_c, ct_r, ct_c
+    path, _ = astar_core(cfree, cs_r, cs_c, ct_r, ct_c, forced, g, f, order, parent, pos, heap,
+                         touched)
     m = path.shape[0]
     if m == 0:
         return np.empty((0, 2), dtype=np.int64), False
@@ -193,11 +207,31 @@ def coarse_map(grid: OccupancyGrid, factor: int = 2, d2: np.ndarray | None = Non
     return CoarseMap(factor=factor, free=coarse_free(grid.free, factor), d2=d2)
 
 
-def _make_guide(polyline: np.ndarray, coarse: bool) -> Guide:
+def _make_guide(polyline: np.ndarray, coarse: bool, factor: int = 2) -> Guide:
     """Wrap a polyline (consecutive duplicates dropped) into a read-only Guide."""
     poly = dedupe_consecutive(polyline)
     poly.setflags(write=False)
-    return Guide(polyline=poly, length=polyline_length(poly), coarse=coarse)
+    return Guide(polyline=poly, length=polyline_length(poly), coarse=coarse, factor=factor)
+
+
+def coarse_search(grid: OccupancyGrid, d2: np.ndarray, cfree: np.ndarray, factor: int,
+                  s: tuple[int, int], t: tuple[int, int]) -> tuple[np.ndarray, bool]:
+    """`_coarse_leg` on search state borrowed from the coarse shape's pools (reset on exit)."""
+    n = cfree.shape[0] * cfree.shape[1]
+    pools = [grid_pool((n,), name, dtype, fill) for name, dtype, fill in _SEARCH_STATE]
+    arrays = [p.borrow() for p in pools]
+    try:
+        return _coarse_leg(grid.free, d2, cfree, factor, s[0], s[1], t[0], t[1], *arrays)
+    finally:
+        for p, a in zip(pools, arrays, strict=True):
+            p.give_back(a)
+
+
+_SEARCH_STATE = (("astar-g", np.float64, np.inf), ("astar-f", np.float64, None),
+                 ("astar-order", np.int64, None), ("astar-parent", np.int64, None),
+                 ("astar-pos", np.int64, -1), ("astar-heap", np.int64, None),
+                 ("astar-touched", np.int64, None))
+"""The coarse A*'s arrays: name, dtype and the fill each must have on entry (None: any)."""
 
 
 def _infeasible() -> Guide:
@@ -228,7 +262,7 @@ def leg_guide(
         return _make_guide(np.array([s], dtype=np.int64), coarse=True)
     if cmap is None or cmap.factor != factor:
         cmap = coarse_map(grid, factor)
-    poly, local = _coarse_leg(grid.free, cmap.d2, cmap.free, factor, s[0], s[1], t[0], t[1])
+    poly, local = coarse_search(grid, cmap.d2, cmap.free, factor, s, t)
     if len(poly) and local:
         return _make_guide(poly, coarse=True)
     fine = astar(grid.free, s, t)
@@ -240,11 +274,90 @@ def leg_guide(
 
 
 def mission_guides(grid: OccupancyGrid, poses: np.ndarray, factor: int = 2,
-                   d2: np.ndarray | None = None) -> list[Guide]:
-    """One guide per leg (poses[j], poses[j+1]), sharing one coarse precomputation."""
+                   d2: np.ndarray | None = None, cfree: np.ndarray | None = None
+                   ) -> list[Guide]:
+    """One guide per leg (poses[j], poses[j+1]), sharing one coarse precomputation (the
+    coarse mask `cfree` of this factor when the map's preparation already has it)."""
     poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-    cmap = coarse_map(grid, factor, d2)
+    if cfree is None:
+        cmap = coarse_map(grid, factor, d2)
+    else:
+        cmap = CoarseMap(factor=factor, free=cfree, d2=edt_sq(grid.free) if d2 is None else d2)
     return [leg_guide(grid, poses[j], poses[j + 1], factor, cmap) for j in range(len(poses) - 1)]
+
+
+def top_factor(levels: Sequence, h: float, ratio: float) -> int:
+    """The coarsest pyramid block size a guide may use: the largest level factor <= h / ratio
+    (at least the finest level), so guide vertices stay well inside the support scale h."""
+    best = levels[0].factor
+    for lv in levels:
+        if lv.factor <= max(h / ratio, 2.0):
+            best = max(best, lv.factor)
+    return best
+
+
+def _block_labels(lv, block: tuple[int, int]) -> set[int]:
+    """Component labels a forced-free block joins: its own, or its free 4-neighbours'."""
+    r, c = block
+    hc, wc = lv.free.shape
+    if lv.free[r, c]:
+        return {int(lv.labels[r, c])}
+    out = set()
+    for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        rr, cc = r + dr, c + dc
+        if 0 <= rr < hc and 0 <= cc < wc and lv.free[rr, cc]:
+            out.add(int(lv.labels[rr, cc]))
+    return out
+
+
+def _level_connects(lv, s: tuple[int, int], t: tuple[int, int]) -> bool:
+    """Can the coarse A* of this level (s and t blocks forced free) find a path at all?"""
+    bs = (s[0] // lv.factor, s[1] // lv.factor)
+    bt = (t[0] // lv.factor, t[1] // lv.factor)
+    if abs(bs[0] - bt[0]) + abs(bs[1] - bt[1]) <= 1:
+        return True
+    return bool(_block_labels(lv, bs) & _block_labels(lv, bt))
+
+
+def multires_guide(grid: OccupancyGrid, d2: np.ndarray, levels: Sequence,
+                   labels: np.ndarray | None, s: Sequence[int] | np.ndarray,
+                   t: Sequence[int] | np.ndarray, top: int) -> Guide:
+    """The leg's guide from the coarsest pyramid level (block size <= top) that connects it.
+
+    Levels are tried from `top` down; a level whose components cannot join s and t is skipped
+    without a search. The first coarse chain that provably connects s to t is the guide. When
+    none does, the fine components `labels` (None after a map change: fine A* decides) tell
+    whether the leg is feasible at all; a feasible leg keeps the finest coarse chain found, or
+    the fine A* path when no level had one. The search state is borrowed, so a guide costs
+    what its searches expand, not the map's area.
+    """
+    s = (int(s[0]), int(s[1]))
+    t = (int(t[0]), int(t[1]))
+    if not (grid.is_free(*s) and grid.is_free(*t)):
+        return _infeasible()
+    if s == t:
+        return _make_guide(np.array([s], dtype=np.int64), coarse=True)
+    fallback, fallback_factor = None, 0
+    for lv in sorted((lv for lv in levels if lv.factor <= top), key=lambda lv: -lv.factor):
+        if not _level_connects(lv, s, t):
+            continue
+        poly, local = coarse_search(grid, d2, lv.free, lv.factor, s, t)
+        if not len(poly):
+            continue
+        if local:
+            return _make_guide(poly, coarse=True, factor=lv.factor)
+        fallback, fallback_factor = poly, lv.factor
+    if labels is not None:
+        if labels[s] == 0 or labels[s] != labels[t]:
+            return _infeasible()
+        if fallback is not None:
+            return _make_guide(fallback, coarse=True, factor=fallback_factor)
+    fine = astar(grid.free, s, t)
+    if not fine.found:
+        return _infeasible()
+    if fallback is not None:
+        return _make_guide(fallback, coarse=True, factor=fallback_factor)
+    return _make_guide(fine.cells, coarse=False)
 
 
 @njit(cache=True, nogil=True)
@@ -320,7 +433,8 @@ def guide_cells(guide: Guide) -> np.ndarray:
         return _EMPTY.copy()
     stacked, starts = stacked_polylines([guide])
     h, w = (int(x) + 1 for x in stacked.max(axis=0))  # a supercover stays in its vertices' box
-    cells = leg_cells(stacked, starts, h, w, np.zeros((h, w), dtype=np.int32))
+    cells = _leg_cells(stacked, starts, h, w, np.zeros((h, w), dtype=np.int32),
+                       np.full((h, w), -1, dtype=np.int64))
     keys = np.sort(cells[:, 0] * w + cells[:, 1])
     return np.stack([keys // w, keys % w], axis=1).astype(np.int64)
 

@@ -205,13 +205,15 @@ def stage_distributed(free: np.ndarray, clearance: np.ndarray, node_at: np.ndarr
 
 
 @njit(cache=True, nogil=True)
-def guide_chain(free: np.ndarray, poly: np.ndarray, window: int) -> np.ndarray:
+def guide_chain(free: np.ndarray, poly: np.ndarray, window: int, stride: int = 1) -> np.ndarray:
     """Free cells along a guide with each visible from the one before (anytime placement).
 
     The guide's cells in walk order are scanned forward from the current anchor; the anchor
     moves to the farthest free cell it sees before `window` consecutive cells are out of sight.
     Where nothing in the window is in sight (a guide corner cut through an obstacle) the chain
     goes on from the next free cell, so that link will fail and leave the gap to later rounds.
+    With `stride` > 1 only every stride-th free guide cell (and the last) is a candidate, so a
+    long guide costs (length / stride)^2 visibility tests instead of length^2.
     """
     h, w = free.shape
     total = 1
@@ -231,6 +233,15 @@ def guide_chain(free: np.ndarray, poly: np.ndarray, window: int) -> np.ndarray:
             dense[n, 0] = r
             dense[n, 1] = c
             n += 1
+    if stride > 1 and n > 2:
+        m = 0
+        for i in range(0, n, stride):
+            dense[m] = dense[i]
+            m += 1
+        if (n - 1) % stride != 0:
+            dense[m] = dense[n - 1]
+            m += 1
+        n = m
     chain = np.empty((max(n, 1), 2), dtype=np.int64)
     if n == 0:
         return chain[:0]

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import (
     REASON_CEILING,
     REASON_CEILING_EXHAUSTED,
@@ -33,10 +34,12 @@ from mira.planners.graph.roadmap import Query, RoadmapView
 from mira.planners.legwise import LegwisePlanner, Mission
 from mira.planners.mira_prm.config import MiraConfig
 from mira.planners.mira_prm.diagnose import Diagnosis, diagnose, gains_below
-from mira.planners.mira_prm.fields import mark_near
+from mira.planners.mira_prm.fields import mark_near_free
+from mira.planners.mira_prm.mapprep import prepare_mira
 from mira.planners.mira_prm.placement import guide_chain
 from mira.planners.mira_prm.refine import evidence_aligned_refine
 from mira.planners.mira_prm.repair import REPAIR_MODES, apply_update
+from mira.planners.mira_prm.sampler import geometry_params
 from mira.planners.mira_prm.session import PairState, Session, build_session, pair_key
 from mira.planners.prm import prm_star_k, run_leg_query, unique_poses
 
@@ -53,11 +56,19 @@ class _Run:
     carried_added: int = 0
 
 
+SMALL_MAP_CELLS = 1 << 20
+"""Maps up to this many cells always get the anytime corridor enumerated exactly."""
+
+
 class MiraPRMPlanner(LegwisePlanner):
     """MIRA-PRM and its ablation variants, one class configured by a `MiraConfig`."""
 
     honours_ceiling = True
     accepts_updates = True
+
+    def prepare_map(self, grid: OccupancyGrid) -> None:
+        """Per-map preparation: clearance, components, guide pyramid and max g (cached)."""
+        prepare_mira(grid, geometry_params(self.cfg.priors))
 
     def __init__(self, name: str = "mira-prm", config: MiraConfig | None = None,
                  profile: str = "default", repair: str = "local") -> None:
@@ -118,7 +129,9 @@ class MiraPRMPlanner(LegwisePlanner):
         if not ses.guides[leg].feasible:
             return q, d, False, REASON_UNREACHABLE
         tc = time.perf_counter()
-        chain = guide_chain(ses.grid.free, ses.guides[leg].polyline, ses.cfg.anytime_window)
+        guide = ses.guides[leg]
+        stride = max(1, guide.factor // 2) if ses.cfg.multires else 1
+        chain = guide_chain(ses.grid.free, guide.polyline, ses.cfg.anytime_window, stride)
         times.refinement += time.perf_counter() - tc  # the guide does not change in the loop
         level = 0
         while True:
@@ -171,14 +184,21 @@ class MiraPRMPlanner(LegwisePlanner):
         cells = todo[np.sort(order[:b])]
         rest = b - len(cells)
         if rest > 0:
-            taken = at >= 0
+            taken = np.zeros(grid.shape, dtype=bool)
+            live = rm.cells[rm.alive]
+            taken[live[:, 0], live[:, 1]] = True
             taken[cells[:, 0], cells[:, 1]] = True
-            region = np.zeros(grid.shape, dtype=bool)
-            mark_near(region, chain, ses.h * 2.0 ** min(level, 20))
-            region &= grid.free
-            room = int(np.count_nonzero(region & ~taken))
-            if room < rest:
-                region, room = None, grid.free_count - int(np.count_nonzero(taken))
+            n_taken = len(live) + len(cells)
+            radius = ses.h * 2.0 ** min(level, 20)
+            region, room = None, grid.free_count - n_taken
+            # The corridor's cells are enumerated unless the discs would cover the map many
+            # times over (large maps only; the whole map is then the region).
+            if (len(chain) * (2.0 * radius + 1.0) ** 2 < 4.0 * grid.free_count
+                    or grid.free.size <= SMALL_MAP_CELLS):
+                region = np.zeros(grid.shape, dtype=bool)
+                room = int(mark_near_free(region, grid.free, taken, chain, radius))
+                if room < rest:
+                    region, room = None, grid.free_count - n_taken
             cells = np.vstack([cells, ses.priors.draw(min(rest, room), ses.rng, taken, region)])
         if len(cells) == 0:
             return 0, rm.n_edges - edges0
@@ -330,3 +350,4 @@ class MiraPRMPlanner(LegwisePlanner):
             **{f"prior_weight_{k}": v for k, v in ses.priors.active_weights.items()}}
         result.events = events
         result.artifacts = RoadmapView.of(rm, ses.refined, ses.priors.dense_p)
+        ses.release()

@@ -49,6 +49,9 @@ def _guide_touched(guide: Guide, touched: np.ndarray, touched_blocks: np.ndarray
     if not guide.coarse:
         cells = guide_cells(guide)
         return bool(touched[cells[:, 0], cells[:, 1]].any())
+    if guide.factor != factor:  # a pyramid guide: its blocks are of another size
+        cells = guide_cells(guide)
+        return bool(touched[cells[:, 0], cells[:, 1]].any())
     blocks = guide.polyline // factor
     return bool(touched_blocks[blocks[:, 0], blocks[:, 1]].any())
 
@@ -68,7 +71,7 @@ def full_rebuild(ses: Session, upd: MapUpdate,
     t0 = time.perf_counter()
     grid = ses.grid.with_blocked(upd.cells)
     new = build_session(ses.cfg, grid, ses.poses, ses.rng, ses.ceiling, ses.n0, ses.b_max,
-                        times)
+                        times, cached=False)
     event = {
         "repair_checks": new.roadmap.collision_checks,
         "name": upd.name, "method": "full-rebuild", "repair_only_time_s":
@@ -77,6 +80,7 @@ def full_rebuild(ses: Session, upd: MapUpdate,
         "resident_max_before": ses.roadmap.resident_max,
         "_old_checks": ses.roadmap.collision_checks, "_old_added": ses.added,
     }
+    ses.release()
     return new, event
 
 
@@ -118,6 +122,7 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
     affected = np.union1d(alive_idx[dist <= r_rep], lost[rm.alive[lost]])
 
     t_prior = time.perf_counter()
+    ses.d2 = ses.d2.copy()  # the map's prepared clearance is shared: never change it in place
     d2_changed = edt_sq_close(ses.d2, cells)
     touched = delta.copy()
     touched[d2_changed[:, 0], d2_changed[:, 1]] = True
@@ -142,7 +147,9 @@ def local_repair(ses: Session, upd: MapUpdate, times: TimeBreakdown) -> tuple[Se
             ses.samples[j] = guide_samples(new, cfg.guide_spacing * ses.h)
             if hit and new.feasible:
                 crossed_cells.append(guide_cells(new))
+    old_priors = ses.priors
     ses.priors = build_mission_priors(grid, ses.d2, ses.poses, ses.guides, cfg.priors)
+    old_priors.release()
     times.priors += time.perf_counter() - t_prior
     if len(affected):
         rm.connect_nodes(affected, ses.k_for(rm.cells[affected]))

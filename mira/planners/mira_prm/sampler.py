@@ -23,6 +23,7 @@ from mira.planners.mira_prm import fields as F
 from mira.planners.mira_prm import flow as FL
 from mira.planners.mira_prm.guides import Guide, stacked_polylines
 from mira.planners.mira_prm.priors import PRIOR_NAMES, PriorConfig, build_priors
+from mira.planners.prepared import grid_pool
 
 _EMPTY_CELLS = np.zeros((0, 2), dtype=np.int64)
 _NO_REGION = np.zeros((1, 1), dtype=np.bool_)
@@ -62,10 +63,19 @@ class MissionPriors:
 
     @property
     def gmax(self) -> float:
-        """max over F of the unnormalised geometry field (computed on first use)."""
+        """max over F of the unnormalised geometry field (the map's prepared value, or
+        computed on first use when none was given)."""
         if self._gmax is None:
             self._gmax = float(F.g_raw_max(self.grid.free, self.d2, self.gp))
         return self._gmax
+
+    def release(self) -> None:
+        """Give the pooled row-blur array back (the priors cannot draw afterwards)."""
+        if self.row_blur.ndim == 2 and self.row_blur.shape != (1, 1):
+            FL.release_row_blur(self.row_blur, self.flow_cells, self.wts)
+            self.row_blur = np.zeros((1, 1))
+            self.flow_cells = _EMPTY_CELLS
+            self.flow_cum = np.zeros(0)
 
     def k_for(self, cells: np.ndarray, bands: tuple[int, int, int], adaptive: bool) -> np.ndarray:
         """Adaptive k at each cell: bands (hi, mid, base) by the normalised geometry field."""
@@ -126,24 +136,33 @@ class MissionPriors:
                             flow_max=self.flow_max if self.flow_max > 0 else None).p
 
 
+def geometry_params(cfg: PriorConfig) -> np.ndarray:
+    """The geometry kernels' constants gp = (d0, sb, w_ref, w_min, lam)."""
+    return np.array([cfg.d0, cfg.sb, cfg.w_ref, cfg.w_min, cfg.lam], dtype=np.float64)
+
+
 def build_mission_priors(grid: OccupancyGrid, d2: np.ndarray, poses: np.ndarray,
-                         guides: Sequence[Guide], cfg: PriorConfig | None = None
-                         ) -> MissionPriors:
-    """Everything the sampler needs of a mission's priors, built along the guides and poses."""
+                         guides: Sequence[Guide], cfg: PriorConfig | None = None,
+                         gmax: float | None = None) -> MissionPriors:
+    """Everything the sampler needs of a mission's priors, built along the guides and poses
+    (`gmax`: the map's prepared max of the geometry field, else computed when first needed)."""
     cfg = cfg or PriorConfig()
     free = grid.free
     h, w = grid.shape
     on = cfg.active()
-    gp = np.array([cfg.d0, cfg.sb, cfg.w_ref, cfg.w_min, cfg.lam], dtype=np.float64)
+    gp = geometry_params(cfg)
     wts = gaussian_weights(cfg.sigma_m)
     rad = (len(wts) - 1) // 2
     wcum = np.cumsum(wts)
     wcum[-1] = 1.0 + 1e-12  # a uniform in [0, 1) always finds an offset
     if on["mission_flow"]:
         stacked, starts = stacked_polylines(guides)
-        count = np.zeros((h, w), dtype=np.int32)
+        counts = grid_pool((h, w), "leg-count", np.int32, 0)
+        count = counts.borrow()
         flow_cells = FL.leg_cells(stacked, starts, h, w, count)
         row_blur = FL.row_blur(count, flow_cells, wts)
+        count[flow_cells[:, 0], flow_cells[:, 1]] = 0
+        counts.give_back(count)
         flow_max = float(FL.flow_max_on(free, row_blur, flow_cells, wts))
         flow_cum = FL.flow_weights(flow_cells, h, w, rad)
     else:
@@ -182,4 +201,4 @@ def build_mission_priors(grid: OccupancyGrid, d2: np.ndarray, poses: np.ndarray,
         flow_cum=np.ascontiguousarray(flow_cum), row_blur=row_blur, wts=wts, wcum=wcum,
         flow_max=flow_max, insp_cells=insp_cells,
         insp_cum=insp_cum, insp_starts=insp_starts, pose_cum=np.ascontiguousarray(pose_cum),
-        active_weights=active)
+        active_weights=active, _gmax=gmax)

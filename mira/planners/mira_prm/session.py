@@ -17,9 +17,17 @@ from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import TimeBreakdown
 from mira.planners.graph.roadmap import Roadmap
 from mira.planners.mira_prm.config import MiraConfig
-from mira.planners.mira_prm.fields import edt_sq
-from mira.planners.mira_prm.guides import Guide, guide_samples, mission_guides
-from mira.planners.mira_prm.sampler import MissionPriors, build_mission_priors
+from mira.planners.mira_prm.fields import g_raw_max
+from mira.planners.mira_prm.guides import (
+    Guide,
+    guide_samples,
+    mission_guides,
+    multires_guide,
+    top_factor,
+)
+from mira.planners.mira_prm.mapprep import MiraMap, build_mira_map, geometry_max, mira_map
+from mira.planners.mira_prm.sampler import MissionPriors, build_mission_priors, geometry_params
+from mira.planners.prepared import grid_pool
 from mira.planners.prm import prm_star_k, unique_poses
 
 
@@ -61,6 +69,11 @@ class Session:
             rem = min(rem, self.ceiling - self.roadmap.resident)
         return max(0, rem)
 
+    def release(self) -> None:
+        """Give the pooled scratch arrays back at the end of the mission."""
+        self.roadmap.release()
+        self.priors.release()
+
     def k_for(self, cells: np.ndarray) -> np.ndarray:
         """Adaptive k at each cell (k0 everywhere when adaptive connectivity is off)."""
         return connection_k(self.cfg, self.priors, cells, self.roadmap.resident + len(cells))
@@ -73,23 +86,47 @@ def connection_k(cfg: MiraConfig, priors: MissionPriors, cells: np.ndarray,
     return np.maximum(k, prm_star_k(n)) if cfg.connect_star else k
 
 
+def session_guides(cfg: MiraConfig, grid: OccupancyGrid, poses: np.ndarray, mm: MiraMap,
+                   h: float) -> list[Guide]:
+    """One guide per leg: on the pyramid's coarsest connecting level (`multires`), or on the
+    fixed coarse factor with the fine-A* fallback (the paper's reading)."""
+    poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
+    if cfg.multires:
+        top = top_factor(mm.levels, h, cfg.guide_ratio)
+        return [multires_guide(grid, mm.d2, mm.levels, mm.labels, poses[j], poses[j + 1], top)
+                for j in range(len(poses) - 1)]
+    lv = mm.level(cfg.coarse_factor)
+    return mission_guides(grid, poses, cfg.coarse_factor, mm.d2,
+                          cfree=None if lv is None else lv.free)
+
+
 def build_session(cfg: MiraConfig, grid: OccupancyGrid, poses: np.ndarray,
                   rng: np.random.Generator, ceiling: int | None, n0: int, b_max: int,
-                  times: TimeBreakdown) -> Session:
-    """A fresh session on `grid`: guides and priors, n0 nodes (poses reserved), adaptive k."""
+                  times: TimeBreakdown, cached: bool = True) -> Session:
+    """A fresh session on `grid`: guides and priors, n0 nodes (poses reserved), adaptive k.
+
+    The map's clearance, components and pyramid come from the per-map cache (`cached`), or
+    are built here from nothing (the full-rebuild control, on a map a closure just made).
+    """
     t0 = time.perf_counter()
-    d2 = edt_sq(grid.free)
-    guides = mission_guides(grid, poses, cfg.coarse_factor, d2)
-    priors = build_mission_priors(grid, d2, poses, guides, cfg.priors)
+    mm = mira_map(grid) if cached else build_mira_map(grid)
+    d2 = mm.d2
+    h = math.sqrt(grid.free_count / max(n0, 1))
+    guides = session_guides(cfg, grid, poses, mm, h)
+    gp = geometry_params(cfg.priors)
+    gmax = geometry_max(grid, d2, gp) if cached else float(g_raw_max(grid.free, d2, gp))
+    priors = build_mission_priors(grid, d2, poses, guides, cfg.priors, gmax=gmax)
     t1 = time.perf_counter()
     reserved = unique_poses(poses)
-    taken = np.zeros(grid.shape, dtype=bool)
+    pool = grid_pool(grid.shape, "taken", np.bool_, False)
+    taken = pool.borrow()
     taken[reserved[:, 0], reserved[:, 1]] = True
     cells = np.vstack([reserved, priors.draw(n0 - len(reserved), rng, taken)])
+    taken[cells[:, 0], cells[:, 1]] = False
+    pool.give_back(taken)
     rm = Roadmap(grid, capacity=max(64, n0 + b_max + cfg.repair_nodes + 8),
                  neighbours=cfg.neighbours)
     rm.add_nodes(cells)
-    h = math.sqrt(grid.free_count / max(n0, 1))
     samples = [guide_samples(g, cfg.guide_spacing * h) for g in guides]
     t2 = time.perf_counter()
     rm.connect_all(connection_k(cfg, priors, rm.cells, rm.resident))
