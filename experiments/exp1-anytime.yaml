@@ -27,7 +27,7 @@ missions:
   min_separation: 6
 seeds: 12                   # planner seeds 0..11
 algorithms:
-  - mira-prm
+  - {name: mira-prm, profile: paper}
   - {name: mira-prm, profile: anytime}
   - prm-star
 conditions:

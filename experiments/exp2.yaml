@@ -28,9 +28,9 @@ sequence:
   kind: patrol
   epochs: 6
 algorithms:
-  - {name: mira-prm, overrides: {n0_dev: 70}}
-  - {name: feedback-only, overrides: {n0_dev: 70}}
-  - {name: mission-only, overrides: {n0_dev: 70}}
+  - {name: mira-prm, overrides: {n0_dev: 70}, profile: paper}
+  - {name: feedback-only, overrides: {n0_dev: 70}, profile: paper}
+  - {name: mission-only, overrides: {n0_dev: 70}, profile: paper}
   - {name: prm, overrides: {n_nodes: 70}}
 conditions:
   - label: patrol-n70

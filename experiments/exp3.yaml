@@ -22,11 +22,11 @@ missions:
   min_separation: 6
 seeds: 12
 algorithms:
-  - mira-prm
+  - {name: mira-prm, profile: paper}
   - prm
   - prm-star
-  - mission-static
-  - structure-prm
+  - {name: mission-static, profile: paper}
+  - {name: structure-prm, profile: paper}
   - hg-prm
   - le-hg-prm
 conditions:

@@ -22,7 +22,7 @@ missions:
   min_separation: 6
 seeds: 12
 algorithms:
-  - mira-prm
+  - {name: mira-prm, profile: paper}
   - {name: mira-prm, profile: anytime}
   - prm-star
 conditions:

@@ -19,7 +19,7 @@ missions:
   min_separation: 6
 seeds: 12
 algorithms:
-  - mira-prm
+  - {name: mira-prm, profile: paper}
   - prm
   - prm-star
   - hg-prm

@@ -6,7 +6,7 @@ factor: closure event
 runtime: "9 s, 2 jobs"
 notes: >
   The closure is applied before stage 5 (before_leg 4, 0-based): stages 1-4 before the change,
-  5-8 after; the event leg is stage 5. Method = profile: default (local repair) or full-rebuild.
+  5-8 after; the event leg is stage 5. Method = profile: paper (local repair) or full-rebuild.
 protocol:
   deadline_s: 60
   par_factor: 2
@@ -23,7 +23,7 @@ missions:
   min_separation: 6
 seeds: 8
 algorithms:
-  - {name: mira-prm, profile: default}        # local repair
+  - {name: mira-prm, profile: paper}        # local repair
   - {name: mira-prm, profile: full-rebuild}
 conditions:
   - {label: gate-lower, closure: {event: gate-lower, before_leg: 4}}

@@ -26,15 +26,15 @@ seeds: 12
 conditions:
   - label: cumulative
     algorithms:
-      - uniform-prm
-      - structure-prm
-      - cum-structure-inspection
-      - mission-static
-      - mira-prm
+      - {name: uniform-prm, profile: paper}
+      - {name: structure-prm, profile: paper}
+      - {name: cum-structure-inspection, profile: paper}
+      - {name: mission-static, profile: paper}
+      - {name: mira-prm, profile: paper}
   - label: leave-one-out
     algorithms:
-      - mira-prm                # the LOO reference
-      - loo-structure
-      - loo-mission-flow
-      - loo-inspection
-      - loo-feedback
+      - {name: mira-prm, profile: paper}                # the LOO reference
+      - {name: loo-structure, profile: paper}
+      - {name: loo-mission-flow, profile: paper}
+      - {name: loo-inspection, profile: paper}
+      - {name: loo-feedback, profile: paper}

@@ -21,7 +21,7 @@ missions:
   min_separation: 6
 seeds: 8
 algorithms:
-  - mira-prm
+  - {name: mira-prm, profile: paper}
   - astar
   - prm
   - prm-star

@@ -23,7 +23,7 @@ missions:
   min_separation: 6
 seeds: 8
 algorithms:
-  - {name: mira-prm, overrides: {n0_dev: 100}}
+  - {name: mira-prm, overrides: {n0_dev: 100}, profile: paper}
 conditions:
   - {label: eps=0.05, overrides: {mira-prm: {priors.eps: 0.05}}}
   - {label: eps=0.10, overrides: {mira-prm: {priors.eps: 0.10}}}

@@ -18,7 +18,7 @@ sequence:
   kind: patrol
   epochs: 2
 algorithms:
-  - {name: mira-prm, overrides: {n0_dev: 70}}
+  - {name: mira-prm, overrides: {n0_dev: 70}, profile: paper}
   - {name: prm, overrides: {n_nodes: 70}}
 conditions:
   - label: patrol-n70

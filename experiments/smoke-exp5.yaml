@@ -14,7 +14,7 @@ missions:
   per_map: 2
 seeds: 2
 algorithms:
-  - {name: mira-prm, profile: default}
+  - {name: mira-prm, profile: paper}
   - {name: mira-prm, profile: full-rebuild}
 conditions:
   - {label: gate-lower, closure: {event: gate-lower, before_leg: 4}}

@@ -14,7 +14,7 @@ missions:
   per_map: 2
 seeds: 1
 algorithms:
-  - {name: mira-prm, overrides: {n0_dev: 100}}
+  - {name: mira-prm, overrides: {n0_dev: 100}, profile: paper}
 conditions:
   - {label: eps=0.05, overrides: {mira-prm: {priors.eps: 0.05}}}
   - {label: eps=0.15, overrides: {mira-prm: {priors.eps: 0.15}}}

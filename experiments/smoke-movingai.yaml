@@ -1,6 +1,6 @@
 # Smoke: the movingai study in miniature (tests): 3 small public maps x 2 patterns x 1 mission,
-# 2 seeds, ceilings 40 and 120; MIRA-PRM (default and anytime), PRM, PRM*, LE-HG-PRM per ceiling
-# (5 x 12 = 60 run keys each) and A* once (12): 132 run keys.
+# 2 seeds, ceilings 40 and 120; MIRA-PRM (paper, default and anytime), PRM, PRM*, LE-HG-PRM per ceiling
+# (6 x 12 = 72 run keys each) and A* once (12): 156 run keys.
 title: "Smoke: the movingai study in miniature"
 factor: algorithm and resident-node ceiling
 analysis: movingai
@@ -10,9 +10,9 @@ protocol:
   resamples: 500
 maps:
   files:
-    - {path: ../../shared/maps/movingai/maze/maze-32-32-2.map, family: maze}
-    - {path: ../../shared/maps/movingai/room/room-32-32-4.map, family: room}
-    - {path: ../../shared/maps/movingai/random/random-32-32-10.map, family: random}
+    - {path: ../data/maps/movingai/maze/maze-32-32-2.map, family: maze}
+    - {path: ../data/maps/movingai/room/room-32-32-4.map, family: room}
+    - {path: ../data/maps/movingai/random/random-32-32-10.map, family: random}
 missions:
   patterns: [distributed, random]
   n_targets: 4
@@ -25,7 +25,8 @@ conditions:
   - label: ceiling-40
     node_ceiling: 40
     algorithms: &roadmaps
-      - mira-prm
+      - {name: mira-prm, profile: paper}
+      - mira-prm                          # the default profile (pyramid guides, no give-up)
       - {name: mira-prm, profile: anytime}
       - prm
       - prm-star

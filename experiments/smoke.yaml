@@ -21,7 +21,7 @@ conditions:
   - label: core
     node_ceiling: 120
     algorithms:
-      - mira-prm
+      - {name: mira-prm, profile: paper}
       - prm
       - prm-star
       - {name: le-hg-prm, profile: frozen}

@@ -168,7 +168,7 @@ def test_smoke_study_runs_and_analyses_end_to_end(capsys, tmp_path):
     opts = ["--experiments-dir", REPO / "experiments", "--manifests-dir", REPO / "manifests",
             "--results-dir", tmp_path / "r"]
     code, out, _ = run(["run", "smoke-movingai", "--no-memory", *opts], capsys)
-    assert code == 0 and "132 runs done" in out
+    assert code == 0 and "156 runs done" in out
     code, out, _ = run(["validate", "smoke-movingai", *opts], capsys)
     assert code == 0 and "clean" in out
     code, out, _ = run(["analyze", "smoke-movingai", *opts], capsys)

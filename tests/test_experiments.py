@@ -113,7 +113,7 @@ def test_list_experiments_lists_every_file():
     for name, (keys, records) in COUNTS.items():
         assert (by_name[name].run_keys, by_name[name].records) == (keys, records)
         assert by_name[name].title.startswith(f"Exp.{name[3:]}")
-    assert by_name["movingai"].run_keys == 6400 and by_name["movingai"].runtime
+    assert by_name["movingai"].run_keys == 7600 and by_name["movingai"].runtime
 
 
 # --------------------------------------------------------------------- ids and determinism
@@ -211,7 +211,7 @@ def test_exp5_closure_before_stage_5(designs):
     design = designs["exp5"]
     assert {r.closure for r in design.runs} == {"gate-lower", "gate-upper", "pcs-aisle"}
     assert {r.closure_before_leg for r in design.runs} == {4}
-    assert {r.profile for r in design.runs} == {"default", "full-rebuild"}
+    assert {r.profile for r in design.runs} == {"paper", "full-rebuild"}
     assert all(r.closure == r.condition for r in design.runs)
 
 

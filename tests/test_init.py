@@ -89,7 +89,7 @@ def test_committed_manifests_validate_inside_the_study(study, capsys, monkeypatc
         assert code == 0, out + err
     # the Moving AI definitions read their maps outside the study folder: the README says so
     code, _, err = run(["validate", "smoke-movingai"], capsys)
-    assert code == 2 and "shared/maps/movingai" in err
+    assert code == 2 and "data/maps/movingai" in err
 
 
 def test_template_parses_once_its_map_exists(study, capsys, monkeypatch):

@@ -38,12 +38,13 @@ def maze_case():
     return grid, generate_mission(grid, "distributed", 6, 0).poses
 
 
-def test_default_gives_up_with_budget_left_and_anytime_solves(maze_case):
+@pytest.mark.parametrize("profile", ["default", "anytime"])
+def test_paper_gives_up_with_budget_left_and_default_and_anytime_solve(maze_case, profile):
     grid, poses = maze_case
-    default = _plan("default", grid, poses, 10, 120)
-    assert not default.success and default.failure_reason == REASON_NO_PATH
-    assert default.counters.nodes_resident_max < 120
-    anytime = _plan("anytime", grid, poses, 10, 120)
+    paper = _plan("paper", grid, poses, 10, 120)
+    assert not paper.success and paper.failure_reason == REASON_NO_PATH
+    assert paper.counters.nodes_resident_max < 120
+    anytime = _plan(profile, grid, poses, 10, 120)
     assert anytime.success
     assert anytime.counters.nodes_resident_max <= 120
     rounds = [leg.diagnostics["anytime_nodes"] for leg in anytime.legs]
@@ -53,7 +54,7 @@ def test_default_gives_up_with_budget_left_and_anytime_solves(maze_case):
         assert leg.diagnostics["anytime_rounds"] == len(per_round)
         assert sum(per_round) <= leg.nodes_added
     ev = evaluate_mission(grid, poses, "mira-prm", np.random.default_rng(10), node_ceiling=120,
-                          profile="anytime")
+                          profile=profile)
     assert ev.validated
 
 
@@ -104,8 +105,10 @@ def test_disconnected_poses_are_unreachable_without_spending_nodes():
 def test_anytime_connects_with_at_least_prm_star_k():
     planner = REGISTRY["mira-prm"].factory("anytime")
     assert planner.cfg.anytime and planner.cfg.connect_star
+    paper = REGISTRY["mira-prm"].factory("paper")
+    assert not paper.cfg.anytime and not paper.cfg.connect_star and not paper.cfg.multires
     default = REGISTRY["mira-prm"].factory("default")
-    assert not default.cfg.anytime and not default.cfg.connect_star
+    assert default.cfg.anytime and default.cfg.multires and not default.cfg.connect_star
     grid = OccupancyGrid(np.ones((40, 40), dtype=bool))
     poses = np.array([[2, 2], [37, 37]], dtype=np.int64)
     res = planner.plan_mission(grid, poses, np.random.default_rng(0), Budget(100),

@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [targets-2, targets-4, targets-6, targets-8]
   algorithms: [mira-prm, prm-star]
-  profiles: [anytime, default]
+  profiles: [anytime, default, paper]
   node_ceilings: [null]
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
 files:
   maps.parquet: 3307f9a631b6a94fa827d4fd71759dc3ada7e72590852f4893661ee74a053870
   missions.parquet: 22042cf94047382985bf41587552f7f07e8785a3c8e495283977670d887cbd72
-  runs.parquet: d56b63e065ed8687f4b3a1c2ca07c7334004741e548a549285632d6a7ff2eea6
-manifest_sha256: b6c26979dbf635e501d1177f85e2e2ad9bb9ed17ba45bdaf512212af653b700d
+  runs.parquet: 2e0efed5a390d2d603ff31c986836f753dcbf518f718ea5a12e0791b57af9530
+manifest_sha256: 449da372655f5cee1cd81d9ef2d994cf8d498a6063c43aa3cce6a442f587e698

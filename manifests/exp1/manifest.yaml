@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [targets-2, targets-4, targets-6, targets-8]
   algorithms: [astar, hg-prm, le-hg-prm, mira-prm, prm, prm-rebuild, prm-star]
-  profiles: [default]
+  profiles: [default, paper]
   node_ceilings: [null]
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
 files:
   maps.parquet: 3307f9a631b6a94fa827d4fd71759dc3ada7e72590852f4893661ee74a053870
   missions.parquet: 22042cf94047382985bf41587552f7f07e8785a3c8e495283977670d887cbd72
-  runs.parquet: adfd8fa5eb704b6dbb4d159b1e73d4d30d3c1d3116d3e0075a6406177747950a
-manifest_sha256: ab889b711bd15ea39f4337729efe3d02f26750af3a7c4b2107a0ff675cf3edbe
+  runs.parquet: ccdd241944a0fcdb460086f300c2e39550f9609cce675fb1ab4d09535da63ebe
+manifest_sha256: 7376c1ca796e3efab44a7429685ce7f323b55b5ef1ee57a4268749d532e35b44

@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [patrol-n70]
   algorithms: [feedback-only, mira-prm, mission-only, prm]
-  profiles: [default]
+  profiles: [default, paper]
   node_ceilings: [null]
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
 files:
   maps.parquet: dc57f183362d9cc719046753512b99bcb5dd803d14aeb511d7b485be6dcdc7e6
   missions.parquet: 8e7ebe283c903afc04951a2a9ace85da7f8bd2393f796105fccab6fa9e9d7d2f
-  runs.parquet: 97fc36ae2d6a8acb6c0375217fc8363ab4a86819f7af8437b1abd87ef95e47f6
-manifest_sha256: f14d3ff34225e363b452db0f75fbc32122131147255a569d9235923422a51697
+  runs.parquet: 47874741e5630722ffa318c14ddcf0a336105011fffc063929be0a2376472426
+manifest_sha256: 8a2bd7f8b1be2145c44c792a0256bb0f279c8da59f4def26e4f845c0d957ad06

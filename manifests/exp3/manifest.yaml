@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [ceiling-100, ceiling-150, ceiling-250, ceiling-40, ceiling-400, ceiling-70]
   algorithms: [hg-prm, le-hg-prm, mira-prm, mission-static, prm, prm-star, structure-prm]
-  profiles: [default]
+  profiles: [default, paper]
   node_ceilings: [40, 70, 100, 150, 250, 400, null]
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
 files:
   maps.parquet: dc57f183362d9cc719046753512b99bcb5dd803d14aeb511d7b485be6dcdc7e6
   missions.parquet: 4f79e793762a1d63b269e48ffe47197785b20c51a0bfa1bfe0895c40eb9128f8
-  runs.parquet: 0dfa1606e9a56593da8657135a421201a3e14adf1384eab57a98831d4b79dc8f
-manifest_sha256: 5c7bacf8b3bf2f067b65f3e7c7148b6990f19db3f2b85f7cfa80b4cb70c8a1f1
+  runs.parquet: 59f9ece24b685424121c7b2b7e4eb416989b19f1ac6ee6689d2bafa0d1086917
+manifest_sha256: 3c7b8f4fa7fe465edb10c8c2ce5bdf7cdf58dd8f96d8c066efe968fc04d598ba

@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [alternating, clustered, cross-zone, distributed]
   algorithms: [mira-prm, prm-star]
-  profiles: [anytime, default]
+  profiles: [anytime, default, paper]
   node_ceilings: [null]
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
 files:
   maps.parquet: 68b1565abdce06312ef50d009e92c07ba5b1213950b707a421b546ed274de7bc
   missions.parquet: ca2b611631ffca25a209969d52feb4cb31e3706c122f64424f9df2f90c23cba6
-  runs.parquet: f168a2ad5bd9fad052a47c7005f27302fa6cda1f77f56330053d6ec2e4feec51
-manifest_sha256: e64149e20b5235e8743f77ce81935a519bb0321f55dcad8b813c4e707ba2f2bf
+  runs.parquet: 2ab9bfad991b8b36d586b086c10b0bf555853219e0f478eee1fdc90a1b9b19a2
+manifest_sha256: 71a4c30faac5a6efaa0af1e6e70bcb469b4077f04ae98d414733e17dc732883e

@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [alternating, clustered, cross-zone, distributed]
   algorithms: [astar, hg-prm, le-hg-prm, mira-prm, prm, prm-star]
-  profiles: [default]
+  profiles: [default, paper]
   node_ceilings: [null]
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
 files:
   maps.parquet: 68b1565abdce06312ef50d009e92c07ba5b1213950b707a421b546ed274de7bc
   missions.parquet: ca2b611631ffca25a209969d52feb4cb31e3706c122f64424f9df2f90c23cba6
-  runs.parquet: 6abdafa2243cd8179e6b3f575fcfa25f97dc6697bdf22f7acff57b4925570da0
-manifest_sha256: f0499b54cc15253d16dc91fdc4fb32a935c4d81494f91356425faf92ab6aa98d
+  runs.parquet: 9e2f16ff7904ad61206264a22dd3eec07cf0735ea9eec77236645251715c59eb
+manifest_sha256: d19b4b062c3004c59421d599a0963654fb40b271ef912323cfd510576c56b603

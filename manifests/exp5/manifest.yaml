@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [gate-lower, gate-upper, pcs-aisle]
   algorithms: [mira-prm]
-  profiles: [default, full-rebuild]
+  profiles: [full-rebuild, paper]
   node_ceilings: [null]
   seeds: [0, 1, 2, 3, 4, 5, 6, 7]
 files:
   maps.parquet: 0ce45310873eb3c434d875ac5e8e05200a2551fe04a920d80444139a6ddb984f
   missions.parquet: 2c87684f98a5c67438f47545c2afd7fa28b3a81d441921734e9cca27a1e4a42e
-  runs.parquet: a36d1ef74518c486d7d11ad50773ece481e72f8164165cb99e91377091e248ca
-manifest_sha256: 2d3575a1964cdda5954faf64231a5f3d1c1fd5589b8c510e7022a2081bcf1dab
+  runs.parquet: 9236dff9c1a5be18bf2a0a4db7cbfc992c78d18573f13534c78598c23cc6d476
+manifest_sha256: bae3ad0f54f29b0f7d1feb64d3b23aa24a689ee9474f158b2664898ca06011db

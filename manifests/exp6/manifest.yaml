@@ -18,11 +18,11 @@ summary:
   conditions: [cumulative, leave-one-out]
   algorithms: [cum-structure-inspection, loo-feedback, loo-inspection, loo-mission-flow, loo-structure,
     mira-prm, mission-static, structure-prm, uniform-prm]
-  profiles: [default]
+  profiles: [paper]
   node_ceilings: [null]
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
 files:
   maps.parquet: dc57f183362d9cc719046753512b99bcb5dd803d14aeb511d7b485be6dcdc7e6
   missions.parquet: daeabe09328bf2d31e830d01968d101835113811b3219028ed726c845c982924
-  runs.parquet: b5d534f198a0bbcaf830289295d61b2a883e686e1033e8ce576c3c2c81582607
-manifest_sha256: 56345032339f33e5ede9385ae51d967ea1b2802e1d87aea227f7794539c664a0
+  runs.parquet: 706eea3285512035ca2b338f2979a7379bae6b5a664f7d69a8d7fef0c61f6d52
+manifest_sha256: a6177ef01df9e2127eeb66d9dd3d00fc0f4bc028a37b56b9f669e71394597908

@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [cross-family]
   algorithms: [astar, hg-prm, iapf, le-hg-prm, mira-prm, mmd-rrt, prm, prm-rebuild, prm-star, rrt, rrt-star]
-  profiles: [default]
+  profiles: [default, paper]
   node_ceilings: [null]
   seeds: [0, 1, 2, 3, 4, 5, 6, 7]
 files:
   maps.parquet: 3307f9a631b6a94fa827d4fd71759dc3ada7e72590852f4893661ee74a053870
   missions.parquet: 424930217ecadcb33f801ecb78769ad7061b813805e63e14896580c2b13742c7
-  runs.parquet: 1bac846074bbddfc4cbe56232cdd08a9ba1691996decea528950ee2aff190e7c
-manifest_sha256: 951410f74e064557de7d632d40e166989b61d5949234a0bbbac0986b45add80b
+  runs.parquet: c9ca19bebbd0960e96dcd79c6423b3931ea25ca4b8f69c8dbecbe705ebeec00c
+manifest_sha256: 7f166974ea61e97b656e10136a0b24ad034a85f1492ef40fd50d8b51804ce4a7

@@ -19,11 +19,11 @@ summary:
     eps=0.35, tau0=0.20, tau0=0.275, tau0=0.35, tau0=0.425, tau0=0.50, w_m=0.34, w_m=0.44, w_m=0.54, w_m=0.64,
     w_m=0.74]
   algorithms: [mira-prm]
-  profiles: [default]
+  profiles: [paper]
   node_ceilings: [null]
   seeds: [0, 1, 2, 3, 4, 5, 6, 7]
 files:
   maps.parquet: dc57f183362d9cc719046753512b99bcb5dd803d14aeb511d7b485be6dcdc7e6
   missions.parquet: 2e0139ad6a92c52d95f1c8b6a7fd5c26410459da5416217e7457e52a4b3bf979
-  runs.parquet: a980424b917d4ef126aed0904675770c1f2cc52f649cc5815a73dfa6e8bdd6fa
-manifest_sha256: e2f3949e2ad1d5aa49e104c602a5ea3ca854537a8656ac1a81ec884292fe4b8f
+  runs.parquet: a7df7356d8f7a4166c4e8f85fa4e3cdd17da38d5da6524f2623bd7964ea12889
+manifest_sha256: bb8fcacaf14d9acd826c1227e50cf265e3b8e8844cfa1887aad2d7af3240a69d

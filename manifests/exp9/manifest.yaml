@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [core, resource-168, resource-72]
   algorithms: [le-hg-prm, mira-prm, prm, prm-star]
-  profiles: [default, frozen]
+  profiles: [default, frozen, paper]
   node_ceilings: [72, 120, 168, null]
   seeds: [0, 1, 2]
 files:
   maps.parquet: 0a668a53cd9e02ec52a71f13921ce35eeb46f8572b13a4a2e720c8cb05e4bb2b
   missions.parquet: 14977ed6e8ecf99d31f53fbeb0bb967428c4731118ade30284d2684c09d84b36
-  runs.parquet: 1490d61917656cd7768e85e3c000368784dad8e94bdfad13a4f2b0c787e493d1
-manifest_sha256: b0b4f14cf4caecc222f1f88c1a5365fb06f7e13b9342bcc819e8afa612d5e6ee
+  runs.parquet: ef7a1f2bbd9c0d0979661b9b7a03939525dd824a93296e769de887e8f823f4be
+manifest_sha256: 2a5ae877891c806dd4edfa7d4be4d2185f5ee67a886c4744ce7126a4c9757e72

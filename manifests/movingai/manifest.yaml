@@ -12,16 +12,16 @@ protocol:
 counts:
   maps: 20
   missions: 80
-  run_keys: 6400
-  expected_records: 6400
+  run_keys: 7600
+  expected_records: 7600
 summary:
   conditions: [ceiling-1000, ceiling-120, ceiling-400, reference]
   algorithms: [astar, le-hg-prm, mira-prm, prm, prm-star]
-  profiles: [anytime, default]
+  profiles: [anytime, default, paper]
   node_ceilings: [120, 400, 1000, null]
   seeds: [0, 1, 2, 3, 4]
 files:
-  maps.parquet: 4ce5587ab08fb0f10108277caf57f642894cd8b4903738d62a7ee6960cef6a73
+  maps.parquet: 3b6057122b9e0086046f264a1fa31aa5d267fd0a877dd1db9ba6a783f6efa948
   missions.parquet: 88b5f0568b148523646299b8779b7f1f38a841cbcdfb8c6967049f3168806248
-  runs.parquet: b9993e897800e4ac12a7db3f652a1edbe6f5b185fe8f0efb5cb6ae57be3aff8a
-manifest_sha256: 4dfc105b871a48939179cec0d77c4856aa2e4291ec029b837090dc8f2d5e2de6
+  runs.parquet: eb942c2c803b210d8b7c813bf711c2886f621b0bbbf3309b427cb3688aef3b69
+manifest_sha256: f06efbbbef1a68329e293dfe8c4b6761b1b403a91638c8c0019cab844d2f748c

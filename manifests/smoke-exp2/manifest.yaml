@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [patrol-n70]
   algorithms: [mira-prm, prm]
-  profiles: [default]
+  profiles: [default, paper]
   node_ceilings: [null]
   seeds: [0, 1]
 files:
   maps.parquet: dc57f183362d9cc719046753512b99bcb5dd803d14aeb511d7b485be6dcdc7e6
   missions.parquet: 2bc6c1c16b537ef12e149e1f4de88c0c41a46bf63b39df79f3deca71ad863e74
-  runs.parquet: 661a1aa81a4f2a97c3209632ac0228fb25d74e85921d281d357fc34f2079886f
-manifest_sha256: 2eff7eff1f1b96520f087e56b5fa5aed377c703cc3026bd599598954cbc3d6e1
+  runs.parquet: 2a2870bfa10d0daf622fe60380370571f5e731ac1436c814ab881c0da38d4f4b
+manifest_sha256: 3f78040f7ee2e6d15c1f25637d1cee531a17f35d3b9ae2e04dc64af2fc4d5ed6

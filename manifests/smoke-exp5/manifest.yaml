@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [gate-lower]
   algorithms: [mira-prm]
-  profiles: [default, full-rebuild]
+  profiles: [full-rebuild, paper]
   node_ceilings: [null]
   seeds: [0, 1]
 files:
   maps.parquet: 0ce45310873eb3c434d875ac5e8e05200a2551fe04a920d80444139a6ddb984f
   missions.parquet: 708b50ffbf1339b714b845f3dc9bdbdf865ab4b023188994a3691926a9de25b2
-  runs.parquet: fc0d7940c7352d0cf19465b38675e27f5b2574faca5ea876f5bef8cf93d12914
-manifest_sha256: ef443d0f5fab1982e0b7296f4dbe6aa69f2dbe788c96fc08a5adae962bdddce4
+  runs.parquet: cb451daa3c167e29779a2c89d9a6b63bb94e1debd34d3f62767e80dc174afedb
+manifest_sha256: 341798178533d695313a61cb23f6d41ace9f11fda7a21e3c5bfe2ed41811fee2

@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [eps=0.05, eps=0.15]
   algorithms: [mira-prm]
-  profiles: [default]
+  profiles: [paper]
   node_ceilings: [null]
   seeds: [0]
 files:
   maps.parquet: dc57f183362d9cc719046753512b99bcb5dd803d14aeb511d7b485be6dcdc7e6
   missions.parquet: f8eacb4bf761fed2d078bf9ce91872ca262d18ff5bb64cccd7a1ce0f9ca8722b
-  runs.parquet: 760fcc2b6e6facb508f4181abefcb0d5e1441b7006261b583383d72cffc01b28
-manifest_sha256: 671764dd42008a7a13ac8564ca0425bbd9a15efd208010cba85213f2cac10efa
+  runs.parquet: 6617727194d06bc73a3a5dd103c190cfe75685a6b9df5ca2df5f5984bdca8816
+manifest_sha256: 483f892f93c9cafc0eaa1f395c4ac4704473d542be55e9bb49fb91f821a9ef57

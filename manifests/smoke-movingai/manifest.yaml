@@ -12,16 +12,16 @@ protocol:
 counts:
   maps: 3
   missions: 6
-  run_keys: 132
-  expected_records: 132
+  run_keys: 156
+  expected_records: 156
 summary:
   conditions: [ceiling-120, ceiling-40, reference]
   algorithms: [astar, le-hg-prm, mira-prm, prm, prm-star]
-  profiles: [anytime, default]
+  profiles: [anytime, default, paper]
   node_ceilings: [40, 120, null]
   seeds: [0, 1]
 files:
-  maps.parquet: 740d39ec23b56289775dcc7b30b83f0e3b45eb18a992a61be955e64367551c8c
+  maps.parquet: e949316d5071b1ffb8e1b4165d02b6c6f22a817b6cb619a577fcce1f79f05510
   missions.parquet: e6fffba908eb241633809d87b945643fc53402d8464d78d7a8e84dffda44c3bb
-  runs.parquet: 69c2e5025288db891818c22dc0655384b6f1ae81fa05f70549fc87a1cac59285
-manifest_sha256: f769d468424cece374532a9c22285110d4242a5f7a646355091d281c17970ffa
+  runs.parquet: 30ea045546a78f29831ad0b2d89e5483c348eed0208ade8c99fec7a92d86ed2d
+manifest_sha256: 9f64814ece3a12cf99ed755228a434e835f632393141ba3e77b27f7de27bfb4f

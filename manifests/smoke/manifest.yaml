@@ -17,11 +17,11 @@ counts:
 summary:
   conditions: [core]
   algorithms: [le-hg-prm, mira-prm, prm, prm-star]
-  profiles: [default, frozen]
+  profiles: [default, frozen, paper]
   node_ceilings: [120, null]
   seeds: [0, 1]
 files:
   maps.parquet: 2a6e3c3602df66133337b16e7e6b9c6f06a768aacc0d5f4f418bceb1db258a94
   missions.parquet: 2144cb8b1f62847ec231b8078d3da641612532eeda7fe7216dc7b3664233437a
-  runs.parquet: 83db75f8260357ba200d42f2a7d4ca303cf29bf02d12441accfb312eebce198a
-manifest_sha256: 73f7b54b9646993f3856c9152dc8b5460165c55298ace557770db96f2e0e75a9
+  runs.parquet: 518911018794f1ad642e9c4f5baf90b4ed81ddad821846d56fd536c50e3c4f29
+manifest_sha256: 3a51547ef445a8f1a7557565ca7239c2025786adf000bf64a706489c50980fb9

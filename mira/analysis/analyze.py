@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from mira.analysis import inference as I
@@ -25,7 +26,7 @@ from mira.analysis.movingai import analyze_movingai
 from mira.analysis.tables import RecordCounter, Table, to_text, write_table
 from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 from mira.errors import InputError
-from mira.util.vocab import DEFAULT_PROFILE
+from mira.util.vocab import DEFAULT_PROFILE, PAPER_PROFILE
 
 Analysis = Callable[[pd.DataFrame, Settings, Path], tuple[list[Table], list[Path]]]
 
@@ -68,14 +69,19 @@ class AnalysisResult:
 
 
 def method_labels(records: pd.DataFrame) -> pd.DataFrame:
-    """Records whose ``algorithm`` names the method: ``algorithm:profile`` for a non-default
-    profile of an algorithm that the records hold under more than one profile (a profile then
-    is a method of its own, e.g. ``mira-prm:anytime`` beside ``mira-prm``)."""
+    """Records whose ``algorithm`` names the method: ``algorithm:profile`` for a profile other
+    than the algorithm's base one, when the records hold the algorithm under more than one
+    profile (a profile then is a method of its own, e.g. ``mira-prm:anytime`` beside
+    ``mira-prm``). The base profile is ``paper`` where the records have it (the paper's
+    MIRA-PRM keeps the bare name), else ``default``."""
     if "profile" not in records.columns or records.empty:
         return records
     prof = records["profile"].astype(str)
-    several = records.groupby("algorithm")["profile"].transform("nunique") > 1
-    rename = several & (prof != DEFAULT_PROFILE)
+    groups = records.assign(_p=prof).groupby("algorithm")["_p"]
+    several = groups.transform("nunique") > 1
+    has_paper = groups.transform(lambda p: (p == PAPER_PROFILE).any()).astype(bool)
+    base = np.where(has_paper, PAPER_PROFILE, DEFAULT_PROFILE)
+    rename = several & (prof != base)
     if not rename.any():
         return records
     algs = records["algorithm"].astype(str).where(~rename,

@@ -1,6 +1,6 @@
 """Exp.5 (local repair vs full rebuild after a gate closure) analysis.
 
-The method is the record's ``profile`` (``default`` = local repair, ``full-rebuild``); the unit
+The method is the record's ``profile`` (``paper`` = local repair, ``full-rebuild``); the unit
 is a mission x closure event (the condition). Per run, from the closure event in ``events``:
 event time (``event_time_s``: from the map change to the end of the event leg) and nodes added
 (repair + refinement during the event leg); from the per-leg lists: the event-level ratio (the
@@ -128,7 +128,7 @@ def analyze_exp5(records: pd.DataFrame, settings: Settings,
     tables = [
         D.summary_table("exp5_local_repair", "Local repair vs full rebuild: per closure x "
                         "method", prep.summary, COLUMNS,
-                        [*notes, "method: profile default = local repair; event_time_s and "
+                        [*notes, "method: profile paper = local repair; event_time_s and "
                          "event_nodes_added from the closure event (mean over the seeds "
                          "with it); event_ratio: event leg length / reference; post_ratio: "
                          "mean leg ratio from the event leg on (both over missions whose "

@@ -207,9 +207,9 @@ EXP4_HEADLINES: tuple[Headline, ...] = (
 
 EXP5_CONDITIONS = ("gate-lower", "gate-upper", "pcs-aisle")
 EXP5_METHODS = ("local-repair", "full-rebuild")
-EXP5_PROFILES: dict[str, str] = {"default": "local-repair", "local-repair": "local-repair",
-                                 "full-rebuild": "full-rebuild"}
-"""Record profile -> method (the default profile is local repair)."""
+EXP5_PROFILES: dict[str, str] = {"paper": "local-repair", "default": "local-repair",
+                                 "local-repair": "local-repair", "full-rebuild": "full-rebuild"}
+"""Record profile -> method (the paper and default profiles repair locally)."""
 
 _LOCAL, _REBUILD = "local-repair", "full-rebuild"
 _EXP5 = {  # closure: (time local, time rebuild, time %, nodes local, nodes %, event penalty)

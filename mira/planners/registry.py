@@ -17,6 +17,7 @@ from pathlib import Path
 from mira.errors import InputError
 from mira.planners.astar import AStarPlanner
 from mira.planners.base import DEFAULT_PROFILE, Planner
+from mira.util.vocab import PAPER_PROFILE
 from mira.planners.hg_prm import HGPRMPlanner
 from mira.planners.iapf import IAPFPlanner
 from mira.planners.le_hg_prm import LE_HG_PRM_PROFILES, LEHGPRMPlanner
@@ -37,11 +38,6 @@ from mira.planners.plugins import (
 from mira.planners.prm import PRMPlanner, PRMRebuildPlanner
 from mira.planners.rrt import MMDRRTPlanner, RRTPlanner, RRTStarParams, RRTStarPlanner
 
-SCALE_PROFILE = "scale"
-"""MIRA-PRM profile for large maps (beyond the paper): guides from the map's coarse pyramid
-(`MiraConfig.multires`), an unreachable leg told by the map's components, and a leg still
-unsolved after the paper's rounds refined as in `anytime` until the ceiling or the deadline
-binds, connecting with the paper's adaptive k."""
 ANYTIME_PROFILE = "anytime"
 """MIRA-PRM beyond the paper: an unsolved leg keeps refining until solved, out of nodes or out
 of time, and connects with at least PRM*'s k (see MiraConfig.anytime)."""
@@ -166,15 +162,18 @@ def apply_overrides(planner: Planner, overrides: dict, algorithm: str) -> None:
 
 
 def _mira_profiles(name: str, config) -> dict[str, Callable[[], Planner]]:
+    """A MIRA-PRM variant's profiles: `default` (pyramid guides, and with feedback the
+    anytime continuation), `paper` (the paper's reading), `full-rebuild` (the paper's reading
+    with Exp.5's rebuild control) and, with feedback, `anytime`."""
+    default = dataclasses.replace(config, multires=True, anytime=config.feedback)
     profiles = {
-        DEFAULT_PROFILE: lambda: MiraPRMPlanner(name, config, repair="local"),
+        DEFAULT_PROFILE: lambda: MiraPRMPlanner(name, default, repair="local"),
+        PAPER_PROFILE: lambda: MiraPRMPlanner(name, config, repair="local"),
         "full-rebuild": lambda: MiraPRMPlanner(name, config, repair="rebuild"),
     }
     if config.feedback:
         profiles[ANYTIME_PROFILE] = lambda: MiraPRMPlanner(
             name, dataclasses.replace(config, anytime=True, connect_star=True), repair="local")
-        profiles[SCALE_PROFILE] = lambda: MiraPRMPlanner(
-            name, dataclasses.replace(config, anytime=True, multires=True), repair="local")
     return profiles
 
 

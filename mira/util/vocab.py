@@ -11,6 +11,9 @@ STATUSES = (STATUS_OK, STATUS_FAILED, STATUS_TIMEOUT, STATUS_ERROR)
 
 DEFAULT_PROFILE = "default"
 """The name of every registered algorithm's default profile."""
+PAPER_PROFILE = "paper"
+"""MIRA-PRM's reading of the paper (Exp.1-9 use it); an analysis names it by the bare
+algorithm when the records hold it beside other profiles."""
 
 REASON_NO_PATH = "no_path"
 REASON_DEADLINE = "deadline"

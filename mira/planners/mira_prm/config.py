@@ -44,7 +44,7 @@ class MiraConfig:
     multires: bool = False
     """Guides from the map's coarse pyramid: each leg on the coarsest level that connects it
     (block size at most h / guide_ratio), unreachable legs told by the map's components."""
-    guide_ratio: float = 4.0
+    guide_ratio: float = 8.0
     guide_spacing: float = 0.5
     """Guide samples every guide_spacing * h cells."""
     repair_radius: float = 1.5
