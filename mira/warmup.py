@@ -49,6 +49,15 @@ def _kernels() -> None:
     K.incremental_knn_pairs(coords, ids, coords, ids + 2, ids + 1)
 
 
+def _map_preparation() -> None:
+    """MIRA-PRM's per-map kernels on a map with several pyramid levels."""
+    from mira.planners.mira_prm.mapprep import build_mira_map
+
+    free = np.ones((40, 40), dtype=bool)
+    free[10:30, 20] = False
+    build_mira_map(OccupancyGrid(free, name="warm-up"))
+
+
 def _refine_stages() -> None:
     """Every EvidenceAlignedRefine stage with the argument types MIRA-PRM passes it."""
     from dataclasses import replace
@@ -113,6 +122,7 @@ def warm_up() -> None:
     if _done:
         return
     _kernels()
+    _map_preparation()
     _refine_stages()
     _planners()
     _done = True

@@ -104,6 +104,12 @@ def _check_map_structures(grid: OccupancyGrid) -> None:
         ref, _ = ndimage.label(direct, structure=FOUR_CONNECTED)
         assert _same_partition(lv.labels, ref), lv.factor
         assert mm.level(lv.factor) is lv
+        # each block's best cell is the row-major scan's first cell of largest clearance
+        hc, wc = lv.free.shape
+        direct_best = np.array([[guides_mod._block_best(mm.d2, lv.factor, i, j)
+                                 for j in range(wc)] for i in range(hc)]).reshape(hc, wc, 2)
+        table = np.stack([lv.best // grid.width, lv.best % grid.width], axis=-1)
+        assert np.array_equal(table, direct_best), lv.factor
     # the cached object is what a fresh build gives
     fresh = build_mira_map(grid)
     assert np.array_equal(fresh.d2, mm.d2) and np.array_equal(fresh.labels, mm.labels)

@@ -109,16 +109,18 @@ class PrepTiming:
 
 
 @contextmanager
-def _recording() -> Iterator[dict]:
-    outer = getattr(_log, "entries", None)
-    _log.entries = {}
+def _recording() -> Iterator[tuple[dict, dict]]:
+    outer, outer_pools = getattr(_log, "entries", None), getattr(_log, "pools", None)
+    _log.entries, _log.pools = {}, {}
     try:
-        yield _log.entries
+        yield _log.entries, _log.pools
     finally:
-        inner = _log.entries
-        _log.entries = outer
+        inner, inner_pools = _log.entries, _log.pools
+        _log.entries, _log.pools = outer, outer_pools
         if outer is not None:
             outer.update(inner)
+        if outer_pools is not None:
+            outer_pools.update(inner_pools)
 
 
 def prep_timing(planner: object, grid: OccupancyGrid) -> PrepTiming:
@@ -126,11 +128,12 @@ def prep_timing(planner: object, grid: OccupancyGrid) -> PrepTiming:
     hook = getattr(planner, "prepare_map", None)
     if not callable(hook):
         return PrepTiming(0.0, 0.0)
-    with _recording() as entries:
+    with _recording() as (entries, pools):
         t0 = time.perf_counter()
         hook(grid)
         warm = time.perf_counter() - t0
-    return PrepTiming(float(sum(e.build_s for e in entries.values())), warm)
+    cold = sum(e.build_s for e in entries.values()) + sum(p.alloc_s for p in pools.values())
+    return PrepTiming(float(cold), warm)
 
 
 class GridPool:
@@ -147,6 +150,8 @@ class GridPool:
         self.fill = fill
         self._free: list[np.ndarray] = []
         self._lock = threading.Lock()
+        self.alloc_s = 0.0
+        """Time `warm` took to allocate its array (0 until then)."""
 
     def borrow(self) -> np.ndarray:
         """An array of `shape` with every cell equal to `fill` (any content if fill is None)."""
@@ -155,9 +160,23 @@ class GridPool:
                 return self._free.pop()
         if self.fill is None:
             return np.empty(self.shape, dtype=self.dtype)
-        if self.fill == 0:
-            return np.zeros(self.shape, dtype=self.dtype)
-        return np.full(self.shape, self.fill, dtype=self.dtype)
+        return np.full(self.shape, self.fill, dtype=self.dtype)  # written: no lazy pages
+
+    def warm(self) -> None:
+        """Allocate one array now (per-map preparation), so no timed run pays for it; the
+        allocation time counts in the cold preparation figure of `prep_timing`."""
+        touched = getattr(_log, "pools", None)
+        if touched is not None:
+            touched[id(self)] = self
+        with self._lock:
+            if self._free:
+                return
+        t0 = time.perf_counter()
+        arr = self.borrow()
+        if self.fill is None:
+            arr.fill(0)  # touch every page
+        self.give_back(arr)
+        self.alloc_s = time.perf_counter() - t0
 
     def give_back(self, arr: np.ndarray) -> None:
         """Return an array whose cells are all `fill` again (keeps at most two spares)."""

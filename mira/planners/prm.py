@@ -30,7 +30,7 @@ from mira.planners.geometry.collision import polyline_length
 from mira.planners.geometry.shortcut import shortcut_path
 from mira.planners.graph.roadmap import NEIGHBOURS_CANDIDATES, Roadmap, RoadmapView
 from mira.planners.legwise import LegwisePlanner, Mission
-from mira.planners.prepared import prepared
+from mira.planners.prepared import grid_pool, prepared
 
 DEV_NODES = 420
 """Roadmap size without a ceiling (the development default; Exp.5's full rebuild has 420)."""
@@ -121,8 +121,10 @@ class PRMPlanner(LegwisePlanner):
     pairs (the default), or "accepted": the nearest nodes until k edges are free."""
 
     def prepare_map(self, grid: OccupancyGrid) -> None:
-        """Per-map preparation: the free-cell index its uniform sampler draws through."""
+        """Per-map preparation: the free-cell index its uniform sampler draws through, and
+        the roadmap's node-index array (allocated once, like MIRA-PRM's scratch arrays)."""
         free_index(grid)
+        grid_pool(grid.shape, "node_at", np.int64, -1).warm()
 
     def roadmap_size(self, budget: Budget) -> int:
         """n = the ceiling when there is one, else the profile's size."""

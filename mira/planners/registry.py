@@ -17,7 +17,6 @@ from pathlib import Path
 from mira.errors import InputError
 from mira.planners.astar import AStarPlanner
 from mira.planners.base import DEFAULT_PROFILE, Planner
-from mira.util.vocab import PAPER_PROFILE
 from mira.planners.hg_prm import HGPRMPlanner
 from mira.planners.iapf import IAPFPlanner
 from mira.planners.le_hg_prm import LE_HG_PRM_PROFILES, LEHGPRMPlanner
@@ -37,6 +36,7 @@ from mira.planners.plugins import (
 )
 from mira.planners.prm import PRMPlanner, PRMRebuildPlanner
 from mira.planners.rrt import MMDRRTPlanner, RRTPlanner, RRTStarParams, RRTStarPlanner
+from mira.util.vocab import PAPER_PROFILE
 
 ANYTIME_PROFILE = "anytime"
 """MIRA-PRM beyond the paper: an unsolved leg keeps refining until solved, out of nodes or out

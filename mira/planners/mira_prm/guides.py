@@ -95,6 +95,54 @@ def _block_best(d2: np.ndarray, factor: int, i: int, j: int) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
+def _best_from_fine(d2: np.ndarray, hc: int, wc: int) -> np.ndarray:
+    """Each 2x2 block's best cell (see `block_best_level`) straight from the fine grid."""
+    h, w = d2.shape
+    out = np.empty((hc, wc), dtype=np.int64)
+    for i in range(hc):
+        for j in range(wc):
+            out[i, j] = _block_best_flat(d2, 2, i, j)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _block_best_flat(d2: np.ndarray, factor: int, i: int, j: int) -> int:
+    cell = _block_best(d2, factor, i, j)
+    return cell[0] * d2.shape[1] + cell[1]
+
+
+@njit(cache=True, nogil=True)
+def _best_from_children(d2: np.ndarray, child: np.ndarray, hc: int, wc: int) -> np.ndarray:
+    """Each block's best cell from its (up to four) sub-blocks' best cells: the largest
+    clearance, then the lowest flat index, which is the row-major scan's first maximum."""
+    w = d2.shape[1]
+    ch, cw = child.shape
+    out = np.empty((hc, wc), dtype=np.int64)
+    for i in range(hc):
+        for j in range(wc):
+            best = -1
+            val = -1
+            for a in range(2 * i, min(2 * i + 2, ch)):
+                for b in range(2 * j, min(2 * j + 2, cw)):
+                    k = child[a, b]
+                    v = d2[k // w, k % w]
+                    if v > val or (v == val and k < best):
+                        val = v
+                        best = k
+            out[i, j] = best
+    return out
+
+
+def block_best_level(d2: np.ndarray, child: np.ndarray | None, child_factor: int,
+                     shape: tuple[int, int]) -> np.ndarray:
+    """The best cell of every block of the next pyramid level (block size 2 * child_factor),
+    as flat fine indices: from the fine grid for the first level, else from the level below."""
+    if child is None:
+        return _best_from_fine(d2, shape[0], shape[1])
+    return _best_from_children(d2, child, shape[0], shape[1])
+
+
+@njit(cache=True, nogil=True)
 def _reaches(free: np.ndarray, factor: int, blocks: np.ndarray, sr: int, sc: int, tr: int,
              tc: int, to_block: bool) -> bool:
     """4-connected search from (sr, sc) inside the given coarse blocks: does it reach the
@@ -156,8 +204,8 @@ def _with_corners(blocks: np.ndarray) -> np.ndarray:
 @njit(cache=True, nogil=True)
 def _coarse_leg(free: np.ndarray, d2: np.ndarray, cfree: np.ndarray, factor: int, sr: int,
                 sc: int, tr: int, tc: int, g: np.ndarray, f: np.ndarray, order: np.ndarray,
-                parent: np.ndarray, pos: np.ndarray, heap: np.ndarray, touched: np.ndarray
-                ) -> tuple[np.ndarray, bool]:
+                parent: np.ndarray, pos: np.ndarray, heap: np.ndarray, touched: np.ndarray,
+                best: np.ndarray) -> tuple[np.ndarray, bool]:
     """Coarse A* (s and t blocks forced free) mapped to fine cells, s first and t last.
 
     Returns (polyline, local): an empty polyline when the coarse grid has no path; `local` is
@@ -176,8 +224,14 @@ def _coarse_leg(free: np.ndarray, d2: np.ndarray, cfree: np.ndarray, factor: int
     out = np.empty((m + 2, 2), dtype=np.int64)
     out[0, 0] = sr
     out[0, 1] = sc
+    w = d2.shape[1]
     for k in range(m):
-        out[k + 1] = _block_best(d2, factor, path[k, 0], path[k, 1])
+        if best.shape[0] > 0:  # the level's precomputed table
+            flat = best[path[k, 0], path[k, 1]]
+            out[k + 1, 0] = flat // w
+            out[k + 1, 1] = flat % w
+        else:
+            out[k + 1] = _block_best(d2, factor, path[k, 0], path[k, 1])
     out[m + 1, 0] = tr
     out[m + 1, 1] = tc
     if m <= 2:
@@ -215,19 +269,24 @@ def _make_guide(polyline: np.ndarray, coarse: bool, factor: int = 2) -> Guide:
 
 
 def coarse_search(grid: OccupancyGrid, d2: np.ndarray, cfree: np.ndarray, factor: int,
-                  s: tuple[int, int], t: tuple[int, int]) -> tuple[np.ndarray, bool]:
-    """`_coarse_leg` on search state borrowed from the coarse shape's pools (reset on exit)."""
+                  s: tuple[int, int], t: tuple[int, int], best: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, bool]:
+    """`_coarse_leg` on search state borrowed from the coarse shape's pools (reset on exit);
+    `best` is the level's table of block cells when the map's pyramid has one."""
     n = cfree.shape[0] * cfree.shape[1]
-    pools = [grid_pool((n,), name, dtype, fill) for name, dtype, fill in _SEARCH_STATE]
+    pools = [grid_pool((n,), name, dtype, fill) for name, dtype, fill in SEARCH_STATE]
     arrays = [p.borrow() for p in pools]
     try:
-        return _coarse_leg(grid.free, d2, cfree, factor, s[0], s[1], t[0], t[1], *arrays)
+        table = _NO_TABLE if best is None else best
+        return _coarse_leg(grid.free, d2, cfree, factor, s[0], s[1], t[0], t[1], *arrays, table)
     finally:
         for p, a in zip(pools, arrays, strict=True):
             p.give_back(a)
 
 
-_SEARCH_STATE = (("astar-g", np.float64, np.inf), ("astar-f", np.float64, None),
+_NO_TABLE = np.zeros((0, 0), dtype=np.int64)
+
+SEARCH_STATE = (("astar-g", np.float64, np.inf), ("astar-f", np.float64, None),
                  ("astar-order", np.int64, None), ("astar-parent", np.int64, None),
                  ("astar-pos", np.int64, -1), ("astar-heap", np.int64, None),
                  ("astar-touched", np.int64, None))
@@ -341,7 +400,7 @@ def multires_guide(grid: OccupancyGrid, d2: np.ndarray, levels: Sequence,
     for lv in sorted((lv for lv in levels if lv.factor <= top), key=lambda lv: -lv.factor):
         if not _level_connects(lv, s, t):
             continue
-        poly, local = coarse_search(grid, d2, lv.free, lv.factor, s, t)
+        poly, local = coarse_search(grid, d2, lv.free, lv.factor, s, t, lv.best)
         if not len(poly):
             continue
         if local:

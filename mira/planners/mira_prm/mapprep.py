@@ -24,7 +24,7 @@ from scipy import ndimage
 
 from mira.grid.occupancy import FOUR_CONNECTED, OccupancyGrid
 from mira.planners.mira_prm.fields import edt_sq, g_raw_max
-from mira.planners.mira_prm.guides import coarse_free
+from mira.planners.mira_prm.guides import SEARCH_STATE, block_best_level, coarse_free
 from mira.planners.prepared import grid_pool, prepared
 
 MIN_COARSE_SIDE = 8
@@ -38,6 +38,9 @@ class CoarseLevel:
     factor: int
     free: np.ndarray
     labels: np.ndarray
+    best: np.ndarray
+    """(H', W') flat index of each block's fine cell of largest clearance (lowest row-major
+    index on ties; a block without a free cell: its first in-bounds cell)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,7 +55,8 @@ class MiraMap:
     def nbytes(self) -> int:
         """Bytes held (for the cache's budget)."""
         return int(self.d2.nbytes + self.labels.nbytes
-                   + sum(lv.free.nbytes + lv.labels.nbytes for lv in self.levels))
+                   + sum(lv.free.nbytes + lv.labels.nbytes + lv.best.nbytes
+                         for lv in self.levels))
 
     def level(self, factor: int) -> CoarseLevel | None:
         """The pyramid level with this block size, if the map has one."""
@@ -72,12 +76,13 @@ def build_mira_map(grid: OccupancyGrid) -> MiraMap:
     free = grid.free
     d2 = edt_sq(free)
     levels = []
-    mask, factor = free, 1
+    mask, factor, best = free, 1, None
     while min(-(-grid.height // (2 * factor)), -(-grid.width // (2 * factor))) >= MIN_COARSE_SIDE \
             or factor == 1:
         mask = coarse_free(mask, 2)  # a 2F block is free iff its four F blocks are
+        best = block_best_level(d2, best, factor, mask.shape)
         factor *= 2
-        levels.append(CoarseLevel(factor, mask, _labels(mask)))
+        levels.append(CoarseLevel(factor, mask, _labels(mask), best))
         if min(mask.shape) < 2:
             break
     return MiraMap(d2=d2, labels=_labels(free), levels=tuple(levels))
@@ -97,8 +102,26 @@ def geometry_max(grid: OccupancyGrid, d2: np.ndarray, gp: np.ndarray) -> float:
                     params=tuple(float(x) for x in gp))
 
 
+WARM_SEARCH_CELLS = 1 << 20
+"""Pyramid levels up to this many blocks get their coarse A* state allocated in preparation;
+finer ones (rarely searched on large maps) allocate on first use."""
+
+
 def prepare_mira(grid: OccupancyGrid, gp: np.ndarray) -> None:
-    """Everything a MIRA-PRM mission on `grid` reads from the cache (the planner's hook)."""
+    """Everything a MIRA-PRM mission on `grid` reads from the cache (the planner's hook),
+    and the scratch arrays its missions borrow, allocated once here."""
     mm = mira_map(grid)
     geometry_max(grid, mm.d2, gp)
-    grid_pool(grid.shape, "node_at", np.int64, -1)
+    for name, dtype, fill in MISSION_SCRATCH:
+        grid_pool(grid.shape, name, dtype, fill).warm()
+    for lv in mm.levels:
+        if lv.free.size <= WARM_SEARCH_CELLS:
+            for name, dtype, fill in SEARCH_STATE:
+                grid_pool((lv.free.size,), name, dtype, fill).warm()
+
+
+MISSION_SCRATCH = (("node_at", np.int64, -1), ("leg-stamp", np.int64, -1),
+                   ("leg-count", np.int32, 0), ("row-blur", np.float64, 0.0),
+                   ("row-seen", np.bool_, False), ("taken", np.bool_, False))
+"""The grid-shaped arrays a MIRA-PRM mission borrows (roadmap index, guide rasterisation,
+mission-flow blur, sampler marks): name, dtype and fill, as their users name them."""
