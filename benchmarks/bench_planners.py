@@ -43,7 +43,9 @@ def _medians(missions, algs, ceiling: int) -> tuple[dict, dict, dict]:
     for key, grid, poses in missions:
         for seed in range(3):
             for alg in algs:
-                ev = evaluate_mission(grid, poses, alg, _rng(alg, key, seed), node_ceiling=ceiling)
+                name, _, profile = alg.partition(":")
+                ev = evaluate_mission(grid, poses, name, _rng(alg, key, seed),
+                                      node_ceiling=ceiling, profile=profile or None)
                 walls[alg].append(ev.wall_time_s)
                 ok[alg] += ev.validated
                 parts[alg].append(vars(ev.result.times))
@@ -58,16 +60,18 @@ def exp9_core() -> None:
     manifest = ensure_manifest("exp9")
     missions = [(mid, manifest.maps[m.map_id].grid, m.poses)
                 for mid, m in sorted(manifest.missions.items())]
-    algs = ("mira-prm", "prm", "prm-star", "astar")
+    algs = ("mira-prm", "mira-prm:paper", "prm", "prm-star", "astar")
     med, ok, parts = _medians(missions, algs, 120)
     goals = {"prm": 1.3, "prm-star": 1.0, "astar": 1.0}
     rows = [{"algorithm": a, "missions": 3 * len(missions), "validated": ok[a],
              "median_ms": 1e3 * med[a], "mira_over_this": med["mira-prm"] / med[a],
-             "goal": goals.get(a, "-"),
+             "paper_over_this": med["mira-prm:paper"] / med[a], "goal": goals.get(a, "-"),
              **{f"{k}_ms": 1e3 * v for k, v in parts[a].items()}} for a in algs]
     report("planners_exp9_core_ceiling120", rows,
-           notes="goals: mira-prm/prm <= 1.3 (paper 1.52), /prm* <= 1.0 (paper 0.86), "
-                 "/astar <= 1.0 (paper 1.14)")
+           notes="mira-prm = the default profile; mira-prm:paper = the paper's reading (Exp.9's). "
+                 "goals: mira-prm/prm <= 1.3 (paper 1.52), /prm* <= 1.0 (paper 0.86), "
+                 "/astar <= 1.0 (paper 1.14); per-map preparation is outside every planner's "
+                 "time alike")
 
 
 def scaling() -> None:
@@ -96,7 +100,7 @@ def repair() -> None:
     gm = generate_map("gate-closure", 0)
     rows = []
     for event in ("gate-lower", "gate-upper", "pcs-aisle"):
-        stats = {"default": [], "full-rebuild": []}
+        stats = {"paper": [], "default": [], "full-rebuild": []}
         for mi in range(6):
             poses = generate_mission(gm.grid, "cross-zone", 8, mi, keep_out=gm.keep_out).poses
             update = [MapUpdate(4, gm.closures[event], event)]
@@ -107,19 +111,22 @@ def repair() -> None:
                     e = ev.result.events[0]
                     out.append((e["event_time_s"], e["nodes_added"], e["collision_checks"],
                                 ev.validated))
-        loc, reb = (np.array(stats[p], dtype=float) for p in ("default", "full-rebuild"))
+        loc, dft, reb = (np.array(stats[p], dtype=float)
+                         for p in ("paper", "default", "full-rebuild"))
         rows.append({
             "closure": event, "runs": len(loc),
             "local_event_ms": 1e3 * float(np.median(loc[:, 0])),
             "rebuild_event_ms": 1e3 * float(np.median(reb[:, 0])),
             "local_over_rebuild_time": float(np.median(loc[:, 0]) / np.median(reb[:, 0])),
+            "default_over_rebuild_time": float(np.median(dft[:, 0]) / np.median(reb[:, 0])),
             "goal": 0.3,
             "local_nodes": float(loc[:, 1].mean()), "rebuild_nodes": float(reb[:, 1].mean()),
             "local_checks": float(loc[:, 2].mean()), "rebuild_checks": float(reb[:, 2].mean()),
             "validated_local_rebuild": f"{int(loc[:, 3].sum())}/{int(reb[:, 3].sum())}",
         })
     report("repair_local_vs_rebuild", rows,
-           notes="goal: local/rebuild event time <= 0.3 (paper about -80%); "
+           notes="local = the paper profile's local repair (default_over_rebuild: the default "
+                 "profile's); goal: local/rebuild event time <= 0.3 (paper about -80%); "
                  "paper nodes added 24-39 vs 420")
 
 

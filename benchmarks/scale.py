@@ -52,8 +52,8 @@ LARGE = ("room/8room_000", "random/random512-10-0", "maze/maze512-4-0")
 DEFAULT_MAPS = CITY + LARGE
 DEFAULT_FACTORS = (1, 2, 4, 8, 16)
 PLANNERS: tuple[tuple[str, str | None], ...] = (
-    ("mira-prm", None), ("mira-prm", "anytime"), ("prm", None), ("prm-star", None),
-    ("astar", None))
+    ("mira-prm", None), ("mira-prm", "anytime"), ("mira-prm", "paper"), ("prm", None),
+    ("prm-star", None), ("astar", None))
 MIRA = ("mira-prm", "mira-prm:anytime")
 CEILING = 400
 DEADLINE_S = 60.0

@@ -124,7 +124,7 @@ class PRMPlanner(LegwisePlanner):
         """Per-map preparation: the free-cell index its uniform sampler draws through, and
         the roadmap's node-index array (allocated once, like MIRA-PRM's scratch arrays)."""
         free_index(grid)
-        grid_pool(grid.shape, "node_at", np.int64, -1).warm()
+        grid_pool(grid.shape, "node_at", np.int32, -1).warm()
 
     def roadmap_size(self, budget: Budget) -> int:
         """n = the ceiling when there is one, else the profile's size."""

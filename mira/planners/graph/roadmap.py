@@ -165,7 +165,7 @@ class Roadmap:
         # Node index of the resident node at each cell (-1: none): vectorised lookups. Borrowed
         # from the shape's pool (all -1) and given back by `release`, so a roadmap costs what
         # its nodes touch, not the map's area.
-        self._pool = grid_pool(grid.shape, "node_at", np.int64, -1)
+        self._pool = grid_pool(grid.shape, "node_at", np.int32, -1)
         self._at = self._pool.borrow()
         self._edges = np.empty((0, 2), dtype=np.int64)
         self._edge_alive = np.empty(0, dtype=bool)

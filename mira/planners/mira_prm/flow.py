@@ -37,7 +37,7 @@ def leg_cells(polys: np.ndarray, starts: np.ndarray, h: int, w: int,
     meets a segment when its closed square does: 2 |dc (r - r0) - dr (c - c0)| <= |dr| + |dc|.
     Returns the (leg, cell) list as (n, 2) cells, one row per leg and distinct cell.
     """
-    pool = grid_pool((h, w), "leg-stamp", np.int64, -1)
+    pool = grid_pool((h, w), "leg-stamp", np.int32, -1)
     stamp = pool.borrow()
     try:
         return _leg_cells(polys, starts, h, w, count, stamp)

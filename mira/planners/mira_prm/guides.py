@@ -96,19 +96,21 @@ def _block_best(d2: np.ndarray, factor: int, i: int, j: int) -> np.ndarray:
 
 @njit(cache=True, nogil=True)
 def _best_from_fine(d2: np.ndarray, hc: int, wc: int) -> np.ndarray:
-    """Each 2x2 block's best cell (see `block_best_level`) straight from the fine grid."""
+    """Each 2x2 block's best cell (see `block_best_level`) straight from the fine grid: the
+    row-major scan's first cell of largest clearance, as a flat index."""
     h, w = d2.shape
     out = np.empty((hc, wc), dtype=np.int64)
     for i in range(hc):
         for j in range(wc):
-            out[i, j] = _block_best_flat(d2, 2, i, j)
+            best = -1
+            at = -1
+            for r in range(2 * i, min(2 * i + 2, h)):
+                for c in range(2 * j, min(2 * j + 2, w)):
+                    if d2[r, c] > best:
+                        best = d2[r, c]
+                        at = r * w + c
+            out[i, j] = at
     return out
-
-
-@njit(cache=True, nogil=True)
-def _block_best_flat(d2: np.ndarray, factor: int, i: int, j: int) -> int:
-    cell = _block_best(d2, factor, i, j)
-    return cell[0] * d2.shape[1] + cell[1]
 
 
 @njit(cache=True, nogil=True)
@@ -493,7 +495,7 @@ def guide_cells(guide: Guide) -> np.ndarray:
     stacked, starts = stacked_polylines([guide])
     h, w = (int(x) + 1 for x in stacked.max(axis=0))  # a supercover stays in its vertices' box
     cells = _leg_cells(stacked, starts, h, w, np.zeros((h, w), dtype=np.int32),
-                       np.full((h, w), -1, dtype=np.int64))
+                       np.full((h, w), -1, dtype=np.int32))
     keys = np.sort(cells[:, 0] * w + cells[:, 1])
     return np.stack([keys // w, keys % w], axis=1).astype(np.int64)
 

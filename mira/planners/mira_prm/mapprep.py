@@ -120,7 +120,7 @@ def prepare_mira(grid: OccupancyGrid, gp: np.ndarray) -> None:
                 grid_pool((lv.free.size,), name, dtype, fill).warm()
 
 
-MISSION_SCRATCH = (("node_at", np.int64, -1), ("leg-stamp", np.int64, -1),
+MISSION_SCRATCH = (("node_at", np.int32, -1), ("leg-stamp", np.int32, -1),
                    ("leg-count", np.int32, 0), ("row-blur", np.float64, 0.0),
                    ("row-seen", np.bool_, False), ("taken", np.bool_, False))
 """The grid-shaped arrays a MIRA-PRM mission borrows (roadmap index, guide rasterisation,
