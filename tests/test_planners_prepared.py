@@ -399,7 +399,7 @@ def test_pools_are_clean_after_several_missions():
             evaluate_mission(grid, poses, alg, _rng(alg, profile, mi), node_ceiling=60,
                              profile=profile)
             assert _pools_clean(), (alg, profile, mi)
-    key = ("node_at", grid.shape, np.dtype(np.int32).str, -1)
+    key = ("node_at", grid.shape, np.int32, -1)
     assert key in prep._pools  # the roadmaps did borrow from the pool
     assert prep._pools[key].is_clean()
 

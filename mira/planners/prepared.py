@@ -196,9 +196,11 @@ _pools: dict[tuple, GridPool] = {}
 def grid_pool(shape: tuple[int, ...], name: str, dtype: type | np.dtype,
               fill: object) -> GridPool:
     """The process's pool of `name` scratch arrays for maps of this shape."""
-    key = (name, tuple(shape), np.dtype(dtype).str, fill)
-    with _lock:
-        pool = _pools.get(key)
-        if pool is None:
-            pool = _pools[key] = GridPool(shape, dtype, fill)
+    key = (name, shape, dtype, fill)
+    pool = _pools.get(key)  # dict reads are atomic; only creation takes the lock
+    if pool is None:
+        with _lock:
+            pool = _pools.get(key)
+            if pool is None:
+                pool = _pools[key] = GridPool(shape, dtype, fill)
     return pool

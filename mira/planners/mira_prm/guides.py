@@ -275,8 +275,8 @@ def coarse_search(grid: OccupancyGrid, d2: np.ndarray, cfree: np.ndarray, factor
                   ) -> tuple[np.ndarray, bool]:
     """`_coarse_leg` on search state borrowed from the coarse shape's pools (reset on exit);
     `best` is the level's table of block cells when the map's pyramid has one."""
-    n = cfree.shape[0] * cfree.shape[1]
-    pools = [grid_pool((n,), name, dtype, fill) for name, dtype, fill in SEARCH_STATE]
+    n = (cfree.shape[0] * cfree.shape[1],)
+    pools = [grid_pool(n, name, dtype, fill) for name, dtype, fill in SEARCH_STATE]
     arrays = [p.borrow() for p in pools]
     try:
         table = _NO_TABLE if best is None else best

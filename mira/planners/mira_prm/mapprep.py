@@ -42,6 +42,11 @@ class CoarseLevel:
     """(H', W') flat index of each block's fine cell of largest clearance (lowest row-major
     index on ties; a block without a free cell: its first in-bounds cell)."""
 
+    @property
+    def search_shape(self) -> tuple[int]:
+        """Shape of the coarse A*'s state arrays on this level (one entry per block)."""
+        return (int(self.free.size),)
+
 
 @dataclass(frozen=True, eq=False)
 class MiraMap:
@@ -117,7 +122,7 @@ def prepare_mira(grid: OccupancyGrid, gp: np.ndarray) -> None:
     for lv in mm.levels:
         if lv.free.size <= WARM_SEARCH_CELLS:
             for name, dtype, fill in SEARCH_STATE:
-                grid_pool((lv.free.size,), name, dtype, fill).warm()
+                grid_pool(lv.search_shape, name, dtype, fill).warm()
 
 
 MISSION_SCRATCH = (("node_at", np.int32, -1), ("leg-stamp", np.int32, -1),
