@@ -95,30 +95,14 @@ def _block_best(d2: np.ndarray, factor: int, i: int, j: int) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def _best_from_fine(d2: np.ndarray, hc: int, wc: int) -> np.ndarray:
-    """Each 2x2 block's best cell (see `block_best_level`) straight from the fine grid: the
-    row-major scan's first cell of largest clearance, as a flat index."""
+def _best_of_blocks(d2: np.ndarray, child: np.ndarray, hc: int, wc: int) -> np.ndarray:
+    """Each block's best cell from its (up to four) children's best cells: the largest
+    clearance, then the lowest flat index, which is the row-major scan's first maximum. The
+    children are the level below (`child`, flat indices) or, when `child` is empty, the fine
+    cells themselves."""
     h, w = d2.shape
-    out = np.empty((hc, wc), dtype=np.int64)
-    for i in range(hc):
-        for j in range(wc):
-            best = -1
-            at = -1
-            for r in range(2 * i, min(2 * i + 2, h)):
-                for c in range(2 * j, min(2 * j + 2, w)):
-                    if d2[r, c] > best:
-                        best = d2[r, c]
-                        at = r * w + c
-            out[i, j] = at
-    return out
-
-
-@njit(cache=True, nogil=True)
-def _best_from_children(d2: np.ndarray, child: np.ndarray, hc: int, wc: int) -> np.ndarray:
-    """Each block's best cell from its (up to four) sub-blocks' best cells: the largest
-    clearance, then the lowest flat index, which is the row-major scan's first maximum."""
-    w = d2.shape[1]
-    ch, cw = child.shape
+    fine = child.shape[0] == 0
+    ch, cw = (h, w) if fine else (child.shape[0], child.shape[1])
     out = np.empty((hc, wc), dtype=np.int64)
     for i in range(hc):
         for j in range(wc):
@@ -126,7 +110,7 @@ def _best_from_children(d2: np.ndarray, child: np.ndarray, hc: int, wc: int) -> 
             val = -1
             for a in range(2 * i, min(2 * i + 2, ch)):
                 for b in range(2 * j, min(2 * j + 2, cw)):
-                    k = child[a, b]
+                    k = a * w + b if fine else child[a, b]
                     v = d2[k // w, k % w]
                     if v > val or (v == val and k < best):
                         val = v
@@ -139,9 +123,8 @@ def block_best_level(d2: np.ndarray, child: np.ndarray | None, child_factor: int
                      shape: tuple[int, int]) -> np.ndarray:
     """The best cell of every block of the next pyramid level (block size 2 * child_factor),
     as flat fine indices: from the fine grid for the first level, else from the level below."""
-    if child is None:
-        return _best_from_fine(d2, shape[0], shape[1])
-    return _best_from_children(d2, child, shape[0], shape[1])
+    table = _NO_TABLE if child is None else child
+    return _best_of_blocks(d2, table, shape[0], shape[1])
 
 
 @njit(cache=True, nogil=True)
@@ -295,6 +278,20 @@ SEARCH_STATE = (("astar-g", np.float64, np.inf), ("astar-f", np.float64, None),
 """The coarse A*'s arrays: name, dtype and the fill each must have on entry (None: any)."""
 
 
+def _leg_ends(grid: OccupancyGrid, s: Sequence[int] | np.ndarray,
+              t: Sequence[int] | np.ndarray) -> tuple[tuple[int, int], tuple[int, int],
+                                                      Guide | None]:
+    """The leg's ends as int pairs, and its guide when no search is needed (an end blocked:
+    infeasible; s == t: the one-cell guide)."""
+    s = (int(s[0]), int(s[1]))
+    t = (int(t[0]), int(t[1]))
+    if not (grid.is_free(*s) and grid.is_free(*t)):
+        return s, t, _infeasible()
+    if s == t:
+        return s, t, _make_guide(np.array([s], dtype=np.int64), coarse=True)
+    return s, t, None
+
+
 def _infeasible() -> Guide:
     """The empty guide of a leg with no fine-grid path."""
     return Guide(polyline=_EMPTY, length=math.inf, coarse=False)
@@ -315,12 +312,9 @@ def leg_guide(
     blocks, and otherwise settled by fine A*. `cmap` (from `coarse_map(grid, factor)`) lets
     several legs of one grid share the coarse mask and the clearances.
     """
-    s = (int(s[0]), int(s[1]))
-    t = (int(t[0]), int(t[1]))
-    if not (grid.is_free(*s) and grid.is_free(*t)):
-        return _infeasible()
-    if s == t:
-        return _make_guide(np.array([s], dtype=np.int64), coarse=True)
+    s, t, trivial = _leg_ends(grid, s, t)
+    if trivial is not None:
+        return trivial
     if cmap is None or cmap.factor != factor:
         cmap = coarse_map(grid, factor)
     poly, local = coarse_search(grid, cmap.d2, cmap.free, factor, s, t)
@@ -392,12 +386,9 @@ def multires_guide(grid: OccupancyGrid, d2: np.ndarray, levels: Sequence,
     the fine A* path when no level had one. The search state is borrowed, so a guide costs
     what its searches expand, not the map's area.
     """
-    s = (int(s[0]), int(s[1]))
-    t = (int(t[0]), int(t[1]))
-    if not (grid.is_free(*s) and grid.is_free(*t)):
-        return _infeasible()
-    if s == t:
-        return _make_guide(np.array([s], dtype=np.int64), coarse=True)
+    s, t, trivial = _leg_ends(grid, s, t)
+    if trivial is not None:
+        return trivial
     fallback, fallback_factor = None, 0
     for lv in sorted((lv for lv in levels if lv.factor <= top), key=lambda lv: -lv.factor):
         if not _level_connects(lv, s, t):
