@@ -34,10 +34,10 @@ entry of each revision is read from its own pyproject.toml (`[project.scripts] m
 was imported from). The comparison itself imports the current tree only. The current side
 is the live working tree: edits made while the script runs reach the later subprocesses.
 
-Where the worktree sits. Definitions name shared files relative to themselves (smoke-movingai
-reads `../../shared/maps/movingai/...` from experiments/, i.e. `<checkout>/../shared`). The
-worktree is created at `TMP/base` and `TMP/shared` is a symlink to the current checkout's
-sibling `shared/` folder, so the base definitions resolve the very same files.
+Where the worktree sits. Definitions name map files relative to themselves (smoke-movingai
+reads `../data/maps/movingai/...` from experiments/, inside the checkout). The worktree is
+created at `TMP/base` with its own `data/`; a base revision from before the maps moved into
+the checkout (c479eed) cannot run smoke-movingai, which is then reported as not compared.
 """
 
 from __future__ import annotations
@@ -315,13 +315,10 @@ def check_manifests(current: Side, frozen: Path, logs: Path) -> int:
 
 
 def make_worktree(rev: str, tmp: Path) -> tuple[Path, str]:
-    """Check REV out at TMP/base (with TMP/shared beside it); return (tree, full commit)."""
+    """Check REV out at TMP/base; return (tree, full commit)."""
     commit = git("rev-parse", "--verify", f"{rev}^{{commit}}")
     tree = tmp / "base"
     git("worktree", "add", "--detach", str(tree), commit)
-    shared = CURRENT.parent / "shared"
-    if shared.exists():
-        (tmp / "shared").symlink_to(shared, target_is_directory=True)
     return tree, commit
 
 

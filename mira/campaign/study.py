@@ -162,8 +162,8 @@ Your own maps: edit `experiments/my-study.yaml` (put your maps in `maps/` and fi
 `mira run` freezes `manifests/my-study/` first.
 
 What needs the source maps: {movingai} read the 20 public Moving AI maps
-through `files:` paths relative to `experiments/` (`../../shared/maps/movingai/...`, that is
-a folder `shared/maps/movingai/` beside this study folder). `mira run movingai` works without
+through `files:` paths relative to `experiments/` (`../data/maps/movingai/...`, that is
+a folder `data/maps/movingai/` inside this study folder). `mira run movingai` works without
 them, from the committed manifest, which holds every map; `mira validate`, `mira analyze` and
 `mira list` read the definitions and so need the maps at that path (copy or link the Moving AI
 folder there). `mira list` also needs the map of `my-study.yaml`.

@@ -1,7 +1,7 @@
 """MIRA-PRM's parameters and the named variants of the paper's ablations (one class, many configs).
 
 Defaults are the paper's principal profile where it gives them ([P]) and the spec's design
-choices elsewhere ([DC], `shared/spec/mira_prm.md` section 10).
+choices elsewhere ([DC]; README "Design choices", docs/fidelity.md).
 """
 
 from __future__ import annotations

@@ -190,15 +190,17 @@ class MiraPRMPlanner(LegwisePlanner):
             taken[cells[:, 0], cells[:, 1]] = True
             n_taken = len(live) + len(cells)
             radius = ses.h * 2.0 ** min(level, 20)
-            region, room = None, grid.free_count - n_taken
+            region = None
             # The corridor's cells are enumerated unless the discs would cover the map many
-            # times over (large maps only; the whole map is then the region).
+            # times over (large maps only); the whole map is the region when it is too small.
             if (len(chain) * (2.0 * radius + 1.0) ** 2 < 4.0 * grid.free_count
                     or grid.free.size <= SMALL_MAP_CELLS):
                 region = np.zeros(grid.shape, dtype=bool)
                 room = int(mark_near_free(region, grid.free, taken, chain, radius))
                 if room < rest:
-                    region, room = None, grid.free_count - n_taken
+                    region = None
+            if region is None:
+                room = grid.free_count - n_taken
             cells = np.vstack([cells, ses.priors.draw(min(rest, room), ses.rng, taken, region)])
         if len(cells) == 0:
             return 0, rm.n_edges - edges0
