@@ -52,11 +52,14 @@ def _kernels() -> None:
 
 def _map_preparation() -> None:
     """MIRA-PRM's per-map kernels on a map with several pyramid levels."""
-    from mira.planners.mira_prm.mapprep import build_mira_map
+    from mira.planners.mira_prm.mapprep import build_mira_map, build_regions
+    from mira.planners.mira_prm.regions import pulled_route
 
     free = np.ones((40, 40), dtype=bool)
     free[10:30, 20] = False
-    build_mira_map(OccupancyGrid(free, name="warm-up"))
+    grid = OccupancyGrid(free, name="warm-up")
+    build_mira_map(grid)
+    pulled_route(build_regions(grid), (15, 5), (15, 35))
 
 
 def _refine_stages() -> None:

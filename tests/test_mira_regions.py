@@ -10,7 +10,13 @@ from mira.planners.geometry.collision import segment_free
 from mira.planners.mira_prm.fields import edt_sq, mark_near, mark_near_free
 from mira.planners.mira_prm.guides import multires_guide
 from mira.planners.mira_prm.mapprep import build_mira_map, build_regions
-from mira.planners.mira_prm.regions import build_region_graph, region_factor, region_route
+from mira.planners.mira_prm.regions import (
+    build_region_graph,
+    pull_taut,
+    pulled_route,
+    region_factor,
+    region_route,
+)
 
 
 def _random_free(seed: int, h: int, w: int, density: float) -> np.ndarray:
@@ -38,6 +44,41 @@ def test_regions_join_exactly_the_cells_a_free_path_joins(seed, h, w, density, f
             assert tuple(route[0]) == s and tuple(route[-1]) == t
             steps = zip(route[:-1], route[1:], strict=True)
             assert all(segment_free(free, *a, *b) for a, b in steps)
+
+
+@settings(max_examples=40)
+@given(seed=st.integers(0, 10_000), h=st.integers(2, 40), w=st.integers(2, 40),
+       density=st.floats(0.0, 0.5), factor=st.sampled_from([2, 4, 8]))
+def test_pulled_route_keeps_the_ends_and_free_segments_with_fewer_vertices(seed, h, w, density,
+                                                                           factor):
+    """The taut guide is the route's own points in order, ends kept, every segment free, and
+    never longer than the route it was pulled from."""
+    free = _random_free(seed, h, w, density)
+    rg = build_region_graph(free, edt_sq(free), factor)
+    cells = np.argwhere(free)
+    if len(cells) < 2:
+        return
+    rng = np.random.default_rng(seed)
+    for _ in range(6):
+        s, t = (tuple(int(v) for v in cells[i]) for i in rng.integers(0, len(cells), 2))
+        route, taut = region_route(rg, s, t), pulled_route(rg, s, t)
+        assert len(taut) == len(route) or 0 < len(taut) < len(route)
+        if not len(route):
+            continue
+        assert tuple(taut[0]) == s and tuple(taut[-1]) == t
+        index = {tuple(p): i for i, p in reversed(list(enumerate(route.tolist())))}
+        positions = [index[tuple(p)] for p in taut.tolist()]
+        assert positions == sorted(positions)
+        assert all(segment_free(free, *a, *b) for a, b in zip(taut[:-1], taut[1:], strict=True))
+        length = lambda p: float(np.hypot(*np.diff(p, axis=0).T).sum())  # noqa: E731
+        assert length(taut) <= length(route) + 1e-9
+
+
+def test_pull_taut_straightens_a_staircase_in_open_space():
+    """Cells of a staircase in an empty room pull to their two ends."""
+    free = np.ones((20, 20), dtype=bool)
+    stairs = np.array([[i // 2 + i % 2, i // 2] for i in range(30)], dtype=np.int64)
+    assert pull_taut(free, stairs).tolist() == [stairs[0].tolist(), stairs[-1].tolist()]
 
 
 def test_regions_split_a_block_cut_by_a_wall():

@@ -21,7 +21,7 @@ from mira.planners.geometry.astar_grid import astar, astar_core
 from mira.planners.geometry.collision import dedupe_consecutive, polyline_length
 from mira.planners.mira_prm.fields import edt_sq
 from mira.planners.mira_prm.flow import _leg_cells, leg_cells
-from mira.planners.mira_prm.regions import RegionGraph, region_route
+from mira.planners.mira_prm.regions import RegionGraph, pulled_route
 from mira.planners.prepared import grid_pool
 
 _EMPTY = np.empty((0, 2), dtype=np.int64)
@@ -377,7 +377,7 @@ def _level_connects(lv, s: tuple[int, int], t: tuple[int, int]) -> bool:
 
 def _region_guide(regions: RegionGraph, s: tuple[int, int], t: tuple[int, int]) -> Guide:
     """The region graph's chain for s -> t (exact: no chain, no fine path)."""
-    route = region_route(regions, s, t)
+    route = pulled_route(regions, s, t)
     if not len(route):
         return _infeasible()
     return _make_guide(route, coarse=True, factor=regions.factor)

@@ -209,6 +209,57 @@ def region_route(rg: RegionGraph, s: tuple[int, int], t: tuple[int, int]) -> np.
     return _free_route(rg.free, rg.region, rg.factor, nodes, points)
 
 
+def pulled_route(rg: RegionGraph, s: tuple[int, int], t: tuple[int, int]) -> np.ndarray:
+    """`region_route` with its cell steps pulled taut (`pull_taut`): the same corridor in far
+    fewer vertices, so per-vertex work on the guide follows its turns, not its cells."""
+    route = region_route(rg, s, t)
+    return pull_taut(rg.free, route) if len(route) > 2 else route
+
+
+@njit(cache=True, nogil=True)
+def pull_taut(free: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Forward string pulling: from each kept point, the farthest later point found by
+    doubling then bisecting the step whose segment from it is free (the next point when none
+    is). Every new segment is checked free; a step of the input is kept as it was."""
+    n = points.shape[0]
+    keep = np.empty(n, dtype=np.int64)
+    keep[0] = 0
+    m = 1
+    i = 0
+    while i < n - 1:
+        good = i + 1
+        step = 2
+        bad = n
+        while i + step < n:
+            j = i + step
+            if segment_free(free, points[i, 0], points[i, 1], points[j, 0], points[j, 1]):
+                good = j
+                step *= 2
+            else:
+                bad = j
+                break
+        if bad == n and good < n - 1:
+            j = n - 1
+            if segment_free(free, points[i, 0], points[i, 1], points[j, 0], points[j, 1]):
+                good = j
+            else:
+                bad = j
+        while bad - good > 1:
+            j = (good + bad) // 2
+            if segment_free(free, points[i, 0], points[i, 1], points[j, 0], points[j, 1]):
+                good = j
+            else:
+                bad = j
+        keep[m] = good
+        m += 1
+        i = good
+    out = np.empty((m, 2), dtype=np.int64)
+    for k in range(m):
+        out[k, 0] = points[keep[k], 0]
+        out[k, 1] = points[keep[k], 1]
+    return out
+
+
 @njit(cache=True, nogil=True)
 def _free_route(free: np.ndarray, region: np.ndarray, factor: int, nodes: np.ndarray,
                 points: np.ndarray) -> np.ndarray:
