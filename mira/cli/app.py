@@ -11,6 +11,7 @@ import sys
 
 import typer
 
+import mira.cli.check_planner  # noqa: F401  (registers `mira check-planner`)
 import mira.cli.init  # noqa: F401  (registers `mira init`)
 import mira.cli.records_export  # noqa: F401  (registers `mira export`)
 from mira.cli import campaign, maps, plan  # noqa: F401  (registers the commands)

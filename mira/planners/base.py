@@ -126,7 +126,8 @@ class Planner(Protocol):
     binds the planner (the registry records no ceiling for the others), `accepts_updates`
     says it can take map updates (closures) between legs, and `delivers_shortcut` (default
     True) that its legs are fixed points of the common shortcut (A*'s `grid` profile delivers
-    the raw grid path instead). Every planner takes the `updates`
+    the raw grid path instead), and `reproducible` (default True) that the same seed gives the
+    same result (OMPL's time-limited optimisers declare False). Every planner takes the `updates`
     argument; one that does not accept updates raises ValueError for a non-empty sequence
     (`check_updates`). A planner may define `prepare()`: the evaluation calls it before the
     run's clock starts (an external program's start-up, like `warm_up()` for ours).

@@ -457,6 +457,8 @@ class OmplPRMstar(OmplPRM):
 
     honours_ceiling: ClassVar[bool] = True
     accepts_updates: ClassVar[bool] = False
+    reproducible: ClassVar[bool] = False
+    """Time-limited by design: how far it grows depends on the machine (docs/ompl.md)."""
     description: ClassVar[str] = ("OMPL PRM* (k* log n nearest), persistent roadmap, grows "
                                   "0.05 s per leg or to the node ceiling, then queries.")
     plugin_version: ClassVar[str] = PLUGIN_VERSION
@@ -570,6 +572,8 @@ class OmplRRTConnect(_OmplTree):
 class OmplRRTstar(_OmplTree):
     """OMPL's RRT*, a fresh tree per leg, optimising for `time_per_leg_s`."""
 
+    reproducible: ClassVar[bool] = False
+    """Time-limited by design: how far it grows depends on the machine (docs/ompl.md)."""
     description: ClassVar[str] = ("OMPL RRT*, a tree per leg, optimises 0.05 s per leg, our "
                                   "exact segment test.")
 
@@ -591,6 +595,8 @@ class OmplRRTstar(_OmplTree):
 class OmplBITstar(_OmplTree):
     """OMPL's BIT* (batch informed trees), a fresh search per leg, for `time_per_leg_s`."""
 
+    reproducible: ClassVar[bool] = False
+    """Time-limited by design: how far it grows depends on the machine (docs/ompl.md)."""
     description: ClassVar[str] = ("OMPL BIT*, a search per leg, optimises 0.05 s per leg, our "
                                   "exact segment test.")
 

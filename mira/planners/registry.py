@@ -31,6 +31,7 @@ from mira.planners.plugins import (
     command_ref,
     entry_point_source,
     entry_points,
+    is_entry_target,
     load_class,
     load_entry_point,
 )
@@ -313,6 +314,31 @@ def get_spec(name: str) -> PlannerSpec:
     choices = [*algorithm_names(), *(n for n in entry_points() if n not in _PLUGINS)]
     raise InputError(f"unknown algorithm '{name}' (choose from: {', '.join(choices)}; or a "
                      "plug-in: module:Class, or a command)")
+
+
+def resolve_planner(target: str | None, command: str | None = None,
+                    base_dir: Path | str = ".") -> str:
+    """The algorithm name a target runs under, registering a plug-in when it is one: a
+    registered name, a `module:Class` / `file.py:Class` (importable from `base_dir` too), or an
+    external program (`command`, run in `base_dir`); exactly one of target and command."""
+    import shlex
+
+    if target is None and command is None:
+        raise InputError("name a planner: an algorithm, a module:Class, or --command PROGRAM")
+    if target is not None and command is not None:
+        raise InputError("give either an algorithm (or module:Class) or --command, not both")
+    if command is not None:
+        argv = shlex.split(command)
+        if not argv:
+            raise InputError("--command: must name a program, e.g. --command './my_planner'")
+        name = Path(argv[0]).name
+        register_plugin(name, command=argv, base_dir=base_dir)
+        return name
+    if is_entry_target(target):
+        register_plugin(target, entry=target, base_dir=base_dir)
+        return target
+    get_spec(target)
+    return target
 
 
 def installed_plugins() -> dict[str, PlannerSpec | InputError]:
