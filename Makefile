@@ -8,16 +8,20 @@ LOG := $(VENV)/install.log
 
 .PHONY: install install-test browser test run paper bench lint clean
 
-# What the main job needs (`mira` and its runtime dependencies); pip's output goes to $(LOG),
-# with one line here (and the log's tail on failure).
+# What the main job needs (`mira` and its runtime dependencies). uv resolves and installs
+# them (about 10 s on a fresh machine, pip alone about 40 s; pip is the fallback where uv cannot
+# be had); their output goes to $(LOG), with one line here (and the log's tail on failure).
+PIP_INSTALL = { $(BIN)/pip install --quiet uv && \
+	  $(BIN)/uv pip install --python $(BIN)/python -c constraints.txt -e "$(1)" ; } \
+	  || $(BIN)/pip install -c constraints.txt -e "$(1)"
+
 install: $(STAMP)
 
 $(STAMP): pyproject.toml constraints.txt
-	@$(PYTHON) -m venv $(VENV)
-	@echo "install: mira into $(VENV) (pip's output: $(LOG))"
-	@t0=$$(date +%s); \
-	{ $(BIN)/pip install --upgrade pip && $(BIN)/pip install -c constraints.txt -e . ; } \
-	  > $(LOG) 2>&1 || { tail -n 20 $(LOG); echo "install failed: see $(LOG)"; exit 1; }; \
+	@echo "install: mira into $(VENV) (output: $(LOG))"
+	@t0=$$(date +%s); $(PYTHON) -m venv $(VENV); \
+	{ $(call PIP_INSTALL,.) ; } > $(LOG) 2>&1 \
+	  || { tail -n 20 $(LOG); echo "install failed: see $(LOG)"; exit 1; }; \
 	echo "install: done in $$(( $$(date +%s) - t0 )) s"
 	@touch $(STAMP)
 
@@ -25,9 +29,9 @@ $(STAMP): pyproject.toml constraints.txt
 install-test: $(TEST_STAMP)
 
 $(TEST_STAMP): $(STAMP)
-	@echo "install: the test extras (pip's output: $(LOG))"
+	@echo "install: the test extras (output: $(LOG))"
 	@t0=$$(date +%s); \
-	$(BIN)/pip install -c constraints.txt -e '.[test]' >> $(LOG) 2>&1 \
+	{ $(call PIP_INSTALL,.[test]) ; } >> $(LOG) 2>&1 \
 	  || { tail -n 20 $(LOG); echo "install failed: see $(LOG)"; exit 1; }; \
 	echo "install: test extras done in $$(( $$(date +%s) - t0 )) s"
 	@touch $(TEST_STAMP)
