@@ -16,13 +16,13 @@ import pytest
 from scipy import stats
 from statsmodels.stats.multitest import multipletests
 
-from mira.analysis import development as D
-from mira.analysis import paper_dev as P
 from mira.analysis import verdict as V
-from mira.analysis.analyze import ANALYSES, analyze
-from mira.analysis.exp8 import from_label, from_overrides
+from mira.analysis.analyze import analysis_names, analyze
 from mira.campaign.spec import Protocol
 from mira.errors import InputError
+from mira.studies.paper import development as D
+from mira.studies.paper import published_dev as P
+from mira.studies.paper.exp8 import from_label, from_overrides
 
 PROTOCOL = Protocol(deadline_s=60.0, par_factor=2.0, resamples=200)
 
@@ -198,7 +198,7 @@ def test_incomplete_records_are_stated(tmp_path):
 def test_dispatch():
     for name in ("exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "exp8", "smoke-exp2",
                  "smoke-exp5", "smoke-exp8"):
-        assert name in ANALYSES
+        assert name in analysis_names()
 
 
 # ------------------------------------------------------------------------------- Exp.2

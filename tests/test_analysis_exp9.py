@@ -14,13 +14,13 @@ import pandas as pd
 import pytest
 from statsmodels.stats.multitest import multipletests
 
-from mira.analysis import paper
 from mira.analysis import stats as S
 from mira.analysis import verdict as V
 from mira.analysis.analyze import analyze
 from mira.analysis.tables import Table, to_latex, to_markdown, to_text
 from mira.campaign.spec import Protocol, RunSpec
 from mira.errors import InputError
+from mira.studies.paper import published as paper
 
 FAMILIES = ("maze", "rooms", "random")
 ALGS = ("mira-prm", "prm", "prm-star", "le-hg-prm")

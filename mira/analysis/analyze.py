@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -13,17 +14,9 @@ import numpy as np
 import pandas as pd
 
 from mira.analysis import inference as I
-from mira.analysis.exp1 import analyze_exp1
-from mira.analysis.exp2 import analyze_exp2
-from mira.analysis.exp3 import analyze_exp3
-from mira.analysis.exp4 import analyze_exp4
-from mira.analysis.exp5 import analyze_exp5
-from mira.analysis.exp6 import analyze_exp6
-from mira.analysis.exp7 import analyze_compare, analyze_exp7
-from mira.analysis.exp8 import analyze_exp8
-from mira.analysis.exp9 import Settings, analyze_exp9
-from mira.analysis.movingai import analyze_movingai
+from mira.analysis.compare import analyze_compare
 from mira.analysis.scenarios import analyze_scenarios
+from mira.analysis.settings import Settings
 from mira.analysis.tables import RecordCounter, Table, to_text, write_table
 from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 from mira.errors import InputError
@@ -31,19 +24,46 @@ from mira.util.vocab import DEFAULT_PROFILE, PAPER_PROFILE
 
 Analysis = Callable[[pd.DataFrame, Settings, Path], tuple[list[Table], list[Path]]]
 
-ANALYSES: dict[str, Analysis] = {"exp9": analyze_exp9, "smoke": analyze_exp9,
-                                 "exp7": analyze_exp7, "exp1": analyze_exp1,
-                                 "exp2": analyze_exp2, "exp3": analyze_exp3,
-                                 "exp4": analyze_exp4, "exp5": analyze_exp5,
-                                 "exp6": analyze_exp6, "exp8": analyze_exp8,
-                                 "smoke-exp2": analyze_exp2, "smoke-exp5": analyze_exp5,
-                                 "smoke-exp8": analyze_exp8, "movingai": analyze_movingai,
-                                 "smoke-movingai": analyze_movingai,
-                                 "compare": analyze_compare, "scenarios": analyze_scenarios,
-                                 "movingai-scen": analyze_scenarios}
-"""Experiment name -> its analysis (the smoke manifests are miniature Exp.9, 2, 5 and 8;
-`compare`: the per-algorithm table of Exp.7 for any planners, without the paper's numbers;
-`scenarios`: missions from Moving AI scenario files, per planner and bucket)."""
+BUILT_IN: dict[str, Analysis] = {"compare": analyze_compare, "scenarios": analyze_scenarios,
+                                  "movingai-scen": analyze_scenarios}
+"""The framework's own analyses (`compare`: Exp.7's per-algorithm table for any planners,
+without the paper's numbers; `scenarios`: missions from Moving AI scenario files, per planner
+and bucket). Studies, the paper's Exp.1-9 among them (`mira.studies.paper`), add theirs
+through the entry-point group ANALYSIS_GROUP."""
+
+ANALYSIS_GROUP = "mira.analyses"
+"""Entry-point group of the analyses an installed package provides: name = "module:function",
+the function taking (records, Settings, figures_dir) and returning (tables, figure paths)."""
+
+
+def _entry_points() -> dict[str, metadata.EntryPoint]:
+    """The installed analyses by name (the first one of a name wins, in distribution order)."""
+    found: dict[str, metadata.EntryPoint] = {}
+    for ep in metadata.entry_points(group=ANALYSIS_GROUP):
+        found.setdefault(ep.name, ep)
+    return found
+
+
+def analysis_names() -> list[str]:
+    """Every analysis a definition can name (`analysis:`): built-in, then installed."""
+    return sorted(set(BUILT_IN) | set(_entry_points()))
+
+
+def get_analysis(name: str) -> Analysis:
+    """The analysis called `name`; InputError listing the choices when there is none, or naming
+    the entry point that does not load."""
+    if name in BUILT_IN:
+        return BUILT_IN[name]
+    ep = _entry_points().get(name)
+    if ep is None:
+        raise InputError(f"analysis of {name} is not implemented yet (analyses: "
+                         f"{', '.join(analysis_names())}; a definition of your own can name "
+                         "one with `analysis: exp9`)")
+    try:
+        return ep.load()
+    except Exception as exc:  # noqa: BLE001 - a broken study is reported, not a traceback
+        raise InputError(f"analysis '{name}': entry point {ep.value} in group "
+                         f"{ANALYSIS_GROUP} does not load: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -156,11 +176,7 @@ def analyze(experiment: str, records: pd.DataFrame, protocol: Any = None,
     ``resamples`` overrides its bootstrap count; ``expected_keys``: the manifest's RunSpecs or
     run keys (tables then state records used vs expected).
     """
-    analysis = ANALYSES.get(experiment)
-    if analysis is None:
-        raise InputError(f"analysis of {experiment} is not implemented yet (analyses: "
-                         f"{', '.join(sorted(ANALYSES))}; a definition of your own can name "
-                         "one with `analysis: exp9`)")
+    analysis = get_analysis(experiment)
     if records.empty:
         raise InputError(f"{experiment}: no records to analyse")
     counter = record_counter(experiment, records, expected_keys, allow_incomplete)

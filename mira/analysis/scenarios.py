@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mira.analysis import exp9 as E
-from mira.analysis import paper_dev
+from mira.analysis.labels import label
+from mira.analysis.settings import Settings, check_columns, ordered
 from mira.analysis.tables import Table
 from mira.errors import InputError
 from mira.records import schema as R
@@ -34,7 +34,7 @@ decimals); tests/test_movingai_optima.py checks every line's printed digits exac
 
 def scenario_records(records: pd.DataFrame) -> pd.DataFrame:
     """The records of scenario missions, with their ratios to the published optimum."""
-    E.check_columns(records, REQUIRED)
+    check_columns(records, REQUIRED)
     sub = records[records["scenario_optimum"].notna()]
     if sub.empty:
         raise InputError("no record carries a scenario optimum: not a scenario campaign "
@@ -66,7 +66,7 @@ def _stats(part: pd.DataFrame) -> dict:
 
 def bucket_frame(sub: pd.DataFrame) -> pd.DataFrame:
     """Per planner x bucket (and every bucket together, `all`): the numbers of `_stats`."""
-    algs = E.ordered(sub["algorithm"], ORDER)
+    algs = ordered(sub["algorithm"], ORDER)
     buckets = sorted(set(sub["bucket"]))
     rows = []
     for alg in algs:
@@ -74,14 +74,14 @@ def bucket_frame(sub: pd.DataFrame) -> pd.DataFrame:
         for b in [*buckets, ALL]:
             part = mine if b == ALL else mine[mine["bucket"] == b]
             if len(part):
-                rows.append({"algorithm": paper_dev.label(alg), "bucket": str(b),
+                rows.append({"algorithm": label(alg), "bucket": str(b),
                              **_stats(part)})
     return pd.DataFrame(rows)
 
 
 def side_by_side(sub: pd.DataFrame) -> pd.DataFrame:
     """One row per bucket (and `all`): each planner's success % and mean suboptimality."""
-    algs = E.ordered(sub["algorithm"], ORDER)
+    algs = ordered(sub["algorithm"], ORDER)
     buckets = sorted(set(sub["bucket"]))
     rows = []
     for b in [*buckets, ALL]:
@@ -90,7 +90,7 @@ def side_by_side(sub: pd.DataFrame) -> pd.DataFrame:
         for alg in algs:
             mine = part[part["algorithm"] == alg]
             good = mine[mine["validated"]]["subopt"].dropna()
-            name = paper_dev.label(alg)
+            name = label(alg)
             row[f"{name} success %"] = 100.0 * mine["validated"].mean() if len(mine) else np.nan
             row[f"{name} subopt"] = good.mean() if len(good) else np.nan
         rows.append(row)
@@ -112,7 +112,7 @@ def astar_check(sub: pd.DataFrame) -> str:
             f"{a['subopt'].min():.4f}..{a['subopt'].max():.4f}")
 
 
-def analyze_scenarios(records: pd.DataFrame, settings: E.Settings,
+def analyze_scenarios(records: pd.DataFrame, settings: Settings,
                       figures_dir: Path) -> tuple[list[Table], list[Path]]:
     """Success, suboptimality and time per planner and bucket, and the side-by-side table."""
     sub = scenario_records(records)

@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mira.analysis import development as D
-from mira.analysis import paper_dev as P
-from mira.analysis.exp2 import leg_array
-from mira.analysis.exp9 import Settings
+from mira.analysis.settings import Settings
 from mira.analysis.tables import Table
 from mira.errors import InputError
+from mira.studies.paper import development as D
+from mira.studies.paper import published_dev as P
+from mira.studies.paper.exp2 import leg_array
 
 LOCAL, REBUILD = P.EXP5_METHODS
 EVENT_TIME = D.Measure("event_time_s", "event_time_s")

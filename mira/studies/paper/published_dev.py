@@ -14,29 +14,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from mira.analysis import paper
-
-DEV_LABELS: dict[str, str] = {
-    "feedback-only": "Feedback-only", "mission-only": "Mission-only",
-    "mission-static": "Mission-static", "structure-prm": "Structure-PRM",
-    "uniform-prm": "Uniform-PRM", "cum-structure-inspection": "+S+I",
-    "loo-structure": "LOO-structure", "loo-mission-flow": "LOO-mission flow",
-    "loo-inspection": "LOO-inspection", "loo-feedback": "LOO-feedback",
-    "local-repair": "Local repair", "full-rebuild": "Full rebuild",
-}
-"""Display names of the development variants and Exp.5 methods."""
-
-
-def label(name: str) -> str:
-    """The paper's name of an algorithm, variant or method (the record name when unknown).
-
-    A method ``algorithm:profile`` (a non-default profile compared beside the default) is
-    ``Name (profile)``.
-    """
-    if ":" in name:
-        base, profile = name.split(":", 1)
-        return f"{label(base)} ({profile})"
-    return DEV_LABELS.get(name, paper.label(name))
+from mira.analysis.labels import (
+    DEV_LABELS,  # noqa: F401 (published_dev.DEV_LABELS)
+    label,  # noqa: F401 (published_dev.label)
+)
 
 
 @dataclass(frozen=True)

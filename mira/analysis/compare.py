@@ -1,4 +1,5 @@
-"""Exp.7 (cross-family comparison) analysis: Table S1, the paper comparison, time vs ratio.
+"""The per-algorithm comparison (`analysis: compare`, and Exp.7's Table S1): success, robust
+success, time and A*-reference ratio per algorithm, their map-cluster CIs, time vs ratio.
 
 Definitions: spec experiments.md sections 2-3 and 5 ("Development"). Per algorithm over the
 units (map-mission pairs): seed-level success over units x seeds (a missing seed counts as a
@@ -9,15 +10,17 @@ whose seeds all validated, with the number of such units (the paper's "32/90" fo
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from mira.analysis import figures, paper
+from mira.analysis import figures
 from mira.analysis import inference as I
 from mira.analysis import stats as S
-from mira.analysis.exp9 import Settings, check_columns, ordered
+from mira.analysis.labels import TABLE_ORDER, paper_label
+from mira.analysis.settings import Settings, check_columns, ordered
 from mira.analysis.tables import Coverage, Table
 from mira.records import schema as R
 
@@ -33,7 +36,7 @@ COLUMNS = ["algorithm", "runs", "success_pct", "robust_pct", "time_s", "ratio", 
 
 def algorithm_order(frame: pd.DataFrame) -> list[str]:
     """Algorithms of the frame in Table S1 order (unknown ones last, sorted)."""
-    return ordered(frame["algorithm"], paper.EXP7_TABLE_S1)
+    return ordered(frame["algorithm"], TABLE_ORDER)
 
 
 def per_unit(frame: pd.DataFrame, settings: Settings) -> pd.DataFrame:
@@ -79,32 +82,13 @@ def table_s1(frame: pd.DataFrame, units: pd.DataFrame, coverage: Coverage) -> Ta
              "with at least one",
              "ratio: mean A*-reference ratio over the units whose seeds all validated "
              "(ratio_units of units)"]
-    notes += [f"{paper.label(r.algorithm)}: path-quality summary available for "
+    notes += [f"{paper_label(r.algorithm)}: path-quality summary available for "
               f"{r.ratio_units}/{r.units} units"
               for r in summ.itertuples() if r.ratio_units < r.units]
-    summ["algorithm"] = summ["algorithm"].map(paper.label)
+    summ["algorithm"] = summ["algorithm"].map(paper_label)
     formats = {"success_pct": ".2f", "robust_pct": ".2f", "time_s": ".5f", "ratio": ".5f"}
     return Table("tableS1_cross_family", "Cross-family comparison under configured settings",
                  summ, tuple(notes), formats)
-
-
-def paper_table(units: pd.DataFrame, coverage: Coverage) -> Table:
-    """Table S1 of the paper beside ours (difference = ours - paper)."""
-    ours = summary(units).set_index("algorithm")
-    rows = []
-    for alg, ref in paper.EXP7_TABLE_S1.items():
-        got = ours.loc[alg] if alg in ours.index else pd.Series(dtype=float)
-        for item, col, value in (("success %", "success_pct", ref.success_pct),
-                                 ("robust %", "robust_pct", ref.robust_pct),
-                                 ("time s", "time_s", ref.time_s), ("ratio", "ratio", ref.ratio),
-                                 ("ratio units", "ratio_units", ref.ratio_units)):
-            mine = float(got.get(col, np.nan))
-            rows.append({"item": item, "algorithm": paper.label(alg), "paper": float(value),
-                         "ours": mine, "difference": mine - float(value)})
-    notes = (coverage.note(), "paper: spec experiments.md section 3 (the paper's Table S1, "
-                              f"{paper.EXP7_UNITS} units); difference = ours - paper")
-    return Table("paper_vs_ours", "Exp.7 Table S1: paper vs this rerun", pd.DataFrame(rows),
-                 notes, {"paper": ".5g", "ours": ".5g", "difference": ".4g"})
 
 
 def family_points(frame: pd.DataFrame, units: pd.DataFrame) -> pd.DataFrame:
@@ -114,7 +98,7 @@ def family_points(frame: pd.DataFrame, units: pd.DataFrame) -> pd.DataFrame:
         summ = summary(units[units["family"] == fam]).assign(family=fam)
         parts.append(_in_order(summ, algorithm_order(frame)))
     points = pd.concat(parts, ignore_index=True)
-    points["algorithm"] = points["algorithm"].map(paper.label)
+    points["algorithm"] = points["algorithm"].map(paper_label)
     return points[["family", "algorithm", "time_s", "ratio"]]
 
 
@@ -138,7 +122,7 @@ def ci_table(frame: pd.DataFrame, units: pd.DataFrame, settings: Settings,
     rows = []
     for alg, g in _in_order(units, algorithm_order(frame)).groupby("algorithm", sort=False):
         fams = g["map_id"].map(family)
-        row = {"algorithm": paper.label(alg), "units": len(g), "maps": g["map_id"].nunique()}
+        row = {"algorithm": paper_label(alg), "units": len(g), "maps": g["map_id"].nunique()}
         for name, values in (("success_pct", 100 * g["n_success"] / g["k"]),
                              ("time_s", g["wall_time_s"]), ("ratio", g["ref_ratio"])):
             est, low, high = _ci(values, g["map_id"], fams, settings)
@@ -156,29 +140,25 @@ def ci_table(frame: pd.DataFrame, units: pd.DataFrame, settings: Settings,
                  pd.DataFrame(rows), notes, formats)
 
 
-def _analyze(records: pd.DataFrame, settings: Settings, figures_dir: Path,
-             with_paper: bool, title: str) -> tuple[list[Table], list[Path]]:
+SecondTable = Callable[[pd.DataFrame, pd.DataFrame, Settings, Coverage], Table]
+"""The table after Table S1: the map-cluster CIs (`ci_table`), or a study's own (the paper's)."""
+
+
+def analyze_table_s1(records: pd.DataFrame, settings: Settings, figures_dir: Path,
+                     second: SecondTable, title: str) -> tuple[list[Table], list[Path]]:
+    """Table S1, the `second` table, and the time-vs-ratio figure titled `title`."""
     check_columns(records, REQUIRED)
     units = per_unit(records, settings)
     cover = settings.counter.coverage(records)
-    tables = [table_s1(records, units, cover)]
-    tables.append(paper_table(units, cover) if with_paper
-                  else ci_table(records, units, settings, cover))
+    tables = [table_s1(records, units, cover), second(records, units, settings, cover)]
     path = figures_dir / "time_vs_ratio.png"
     figures.time_vs_ratio(family_points(records, units), path, title)
     return tables, [path]
-
-
-def analyze_exp7(records: pd.DataFrame, settings: Settings,
-                 figures_dir: Path) -> tuple[list[Table], list[Path]]:
-    """Table S1, its paper comparison, and the time-vs-ratio figure."""
-    return _analyze(records, settings, figures_dir, True,
-                    "Exp.7 mean planning time vs A*-reference ratio, per map family")
 
 
 def analyze_compare(records: pd.DataFrame, settings: Settings,
                     figures_dir: Path) -> tuple[list[Table], list[Path]]:
     """Table S1's per-algorithm comparison for any set of planners (e.g. plug-ins) on any
     maps, without the paper's numbers: `analysis: compare` in a definition."""
-    return _analyze(records, settings, figures_dir, False,
-                    "Mean planning time vs A*-reference ratio, per map family")
+    return analyze_table_s1(records, settings, figures_dir, ci_table,
+                            "Mean planning time vs A*-reference ratio, per map family")

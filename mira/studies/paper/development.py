@@ -25,14 +25,15 @@ import numpy as np
 import pandas as pd
 from matplotlib.ticker import NullFormatter
 
-from mira.analysis import figures, paper_dev
+from mira.analysis import figures
 from mira.analysis import inference as I
 from mira.analysis import stats as S
 from mira.analysis import verdict as V
-from mira.analysis.exp9 import Settings, check_columns, ordered
+from mira.analysis.settings import Settings, check_columns, ordered
 from mira.analysis.tables import Coverage, Table
 from mira.errors import InputError
 from mira.records import schema as R
+from mira.studies.paper import published_dev as paper_dev
 
 BASE_REQUIRED = R.columns("condition", "map_id", "mission_id", "algorithm", "seed", "validated")
 """Record columns every development analysis needs."""

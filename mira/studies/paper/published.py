@@ -1,27 +1,18 @@
 """The paper's headline numbers for Exp.9 (frozen holdout) and Exp.7 (Table S1), as data.
 
 Source: spec experiments.md sections 3-4 (the paper's Results, Tables 3-4 and S1). Algorithm
-keys are the record names (``algorithm`` column); ``LABELS`` gives the paper's display names.
+keys are the record names (``algorithm`` column); `mira.analysis.labels` gives the display names.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-LABELS: dict[str, str] = {
-    "mira-prm": "MIRA-PRM", "prm": "PRM", "prm-star": "PRM*", "le-hg-prm": "LE-HG-PRM",
-    "hg-prm": "HG-PRM", "prm-rebuild": "PRM-Rebuild", "rrt": "RRT", "rrt-star": "RRT*",
-    "mmd-rrt": "MMD-RRT", "astar": "A*", "iapf": "IAPF",
-}
-"""Display names of the algorithms, in the paper's spelling."""
+from mira.analysis.labels import LABELS  # noqa: F401 (published.LABELS)
+from mira.analysis.labels import paper_label as label  # noqa: F401 (published.label)
 
 FAMILY_LABELS: dict[str, str] = {"maze": "Maze", "rooms": "Rooms", "random": "Random obstacles"}
 """Display names of the Exp.9 topology families (the paper's Table 3 rows)."""
-
-
-def label(algorithm: str) -> str:
-    """The paper's name of an algorithm (the record name when unknown)."""
-    return LABELS.get(algorithm, algorithm)
 
 
 # --------------------------------------------------------------------------------------- Exp.9

@@ -13,21 +13,22 @@ numbers); a map without an included unit adds nothing to a resample.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from mira.analysis import figures, paper
+from mira.analysis import figures
 from mira.analysis import inference as I
 from mira.analysis import stats as S
 from mira.analysis import verdict as V
-from mira.analysis.tables import Coverage, RecordCounter, Table
-from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
+from mira.analysis.settings import Settings, check_columns, ordered
+from mira.analysis.tables import Coverage, Table
 from mira.errors import InputError
 from mira.records import schema as R
+from mira.studies.paper import published as paper
 
 CORE = "core"
 """The condition of the 576 core runs."""
@@ -43,19 +44,6 @@ REQUIRED = R.columns("condition", "family", "map_id", "mission_id", "algorithm",
 
 
 @dataclass(frozen=True)
-class Settings:
-    """What an analysis needs beyond the records: protocol constants, bootstrap, counting."""
-
-    deadline_s: float = DEADLINE_S
-    par_factor: float = PAR_FACTOR
-    protocol_k: int | None = None
-    """Seeds per unit the protocol prescribed (Exp.9: 5), if known."""
-    resamples: int = I.N_CLUSTER_BOOTSTRAP
-    seed: int = 0
-    counter: RecordCounter = field(default_factory=RecordCounter)
-
-
-@dataclass(frozen=True)
 class Endpoint:
     """One Table 4 endpoint: its label, effect kind and the paired unit tables per baseline."""
 
@@ -66,13 +54,6 @@ class Endpoint:
 
 
 # ------------------------------------------------------------------------------- selection
-
-
-def check_columns(records: pd.DataFrame, needed: Iterable[str]) -> None:
-    """InputError naming the record columns the analysis needs but cannot find."""
-    missing = [c for c in needed if c not in records.columns]
-    if missing:
-        raise InputError(f"records lack the columns the analysis needs: {', '.join(missing)}")
 
 
 def select_core(frame: pd.DataFrame) -> pd.DataFrame:
@@ -93,13 +74,6 @@ def core_records(records: pd.DataFrame, settings: Settings) -> pd.DataFrame:
     if S.MIRA not in set(core["algorithm"]):
         raise InputError(f"no {S.MIRA} records in condition '{CORE}'")
     return core
-
-
-def ordered(names: Iterable[str], first: Iterable[str]) -> list[str]:
-    """The distinct ``names``: those in ``first`` in its order, then the rest sorted."""
-    names = set(names)
-    lead = [n for n in first if n in names]
-    return lead + sorted(names - set(lead))
 
 
 def algorithms_of(frame: pd.DataFrame) -> list[str]:

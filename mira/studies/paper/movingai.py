@@ -15,14 +15,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mira.analysis import development as D
-from mira.analysis import exp9 as E
-from mira.analysis import paper_dev
 from mira.analysis import stats as S
 from mira.analysis import verdict as V
 from mira.analysis.tables import Table
 from mira.errors import InputError
 from mira.records import schema as R
+from mira.studies.paper import development as D
+from mira.studies.paper import exp9 as E
+from mira.studies.paper import published_dev as paper_dev
 
 REQUIRED = (*E.REQUIRED, *R.columns("node_ceiling"))
 BASELINES = ("prm", "prm-star", "le-hg-prm")

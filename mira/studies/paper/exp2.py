@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mira.analysis import development as D
-from mira.analysis import paper_dev as P
-from mira.analysis.exp9 import Settings
+from mira.analysis.settings import Settings
 from mira.analysis.tables import Table
+from mira.studies.paper import development as D
+from mira.studies.paper import published_dev as P
 
 QUERY_TIME = D.Measure("query_time_s", "query_time_s", validated_only=True)
 MEASURES = (D.TIME, QUERY_TIME, D.RATIO, D.NODES, D.CHECKS)

@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mira.analysis import development as D
 from mira.analysis import inference as I
-from mira.analysis import paper_dev as P
 from mira.analysis import stats as S
-from mira.analysis.exp9 import Settings, ordered
+from mira.analysis.settings import Settings, ordered
 from mira.analysis.tables import Table
+from mira.studies.paper import development as D
+from mira.studies.paper import published_dev as P
 
 FACTOR_NAMES = {"eps": "eps", "priors.eps": "eps", "tau0": "tau0", "w_m": "w_m",
                 "b_max": "B_max", "b_max_dev": "B_max", "B_max": "B_max"}

@@ -12,11 +12,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from mira.analysis import development as D
-from mira.analysis import paper_dev as P
 from mira.analysis import stats as S
-from mira.analysis.exp9 import Settings
+from mira.analysis.settings import Settings
 from mira.analysis.tables import Table
+from mira.studies.paper import development as D
+from mira.studies.paper import published_dev as P
 
 ENDPOINTS = (D.TIME_EP, D.RATIO_EP)
 COLUMNS = ["condition", "targets", "algorithm", "units", "runs", "success_pct", "robust_pct",
