@@ -326,14 +326,15 @@ def test_bad_condition_override(tmp_path):
 
 def test_negative_ceiling(tmp_path):
     doc = _variant(conditions=[{"label": "a"}, {"label": "b", "node_ceiling": -40}])
-    _fails(_write(tmp_path, doc), "conditions[1].node_ceiling", "positive integer")
+    _fails(_write(tmp_path, doc), "conditions[1].node_ceiling",
+           "must be an integer in [1, 16,777,216]", "got -40")
 
 
 @pytest.mark.parametrize("seed", [2**63, 2**64])
 def test_a_seed_beyond_int64_names_its_field_and_range(tmp_path, seed):
     """Records store seeds as int64: a larger one is one clear error, not an OverflowError."""
     _fails(_write(tmp_path, _variant(seeds=[0, seed])), "seeds[1]",
-           "at most 9,223,372,036,854,775,807", str(seed))
+           "must be an integer in [0, 9,223,372,036,854,775,807]", str(seed))
 
 
 def test_the_largest_int64_seed_is_accepted(tmp_path):
@@ -391,7 +392,7 @@ def test_conditions_need_algorithms(tmp_path):
 
 def test_protocol_values(tmp_path):
     doc = _variant(protocol={"deadline_s": 0, "par_factor": 2})
-    _fails(_write(tmp_path, doc), "protocol.deadline_s", "positive number")
+    _fails(_write(tmp_path, doc), "protocol.deadline_s", "must be a number in (0, 86,400]")
 
 
 # ------------------------------------------------------------------- paths and map files
@@ -449,14 +450,15 @@ def test_limits_can_be_raised_explicitly(tmp_path):
     doc = _variant(seeds=10_001, limits={"seeds": 20_000})
     design = load_design(str(_write(tmp_path, doc, "ok.yaml")))
     assert {r.seed for r in design.runs} == set(range(10_001))
-    _fails(_write(tmp_path, _variant(limits={"seeds": 0})), "limits.seeds", "positive")
+    _fails(_write(tmp_path, _variant(limits={"seeds": 0})), "limits.seeds",
+           "must be an integer in [1, ")
     _fails(_write(tmp_path, _variant(limits={"nodes": 5})), "limits.nodes", "unknown key")
 
 
 def test_negative_clearance_is_refused(tmp_path):
     doc = _variant(missions={"patterns": ["random"], "n_targets": [4], "per_map": 2,
                              "clearance": -5})
-    _fails(_write(tmp_path, doc), "missions.clearance", ">= 0")
+    _fails(_write(tmp_path, doc), "missions.clearance", "must be a number in [0, ")
 
 
 def test_list_shows_a_definition_it_cannot_expand_without_hiding_the_others(tmp_path):

@@ -98,8 +98,8 @@ def test_per_file_buckets_and_explicit_map(study):
 @pytest.mark.parametrize("missions, fragments", [
     ({"buckets": [99]}, ("missions.scenarios[0]", "bucket 99: no line has it")),
     ({"per_bucket": 11}, ("missions.scenarios[0]", "per_bucket asks for 11")),
-    ({"per_bucket": 0}, ("missions.per_bucket", "must be a positive integer")),
-    ({"buckets": [-1]}, ("missions.buckets[0]", "must be an integer >= 0")),
+    ({"per_bucket": 0}, ("missions.per_bucket", "must be an integer in [1, ")),
+    ({"buckets": [-1]}, ("missions.buckets[0]", "must be an integer in [0, ")),
     ({"seed_base": 3}, ("missions.seed_base", "unknown key")),
     ({"scenarios": ["../maps/missing.scen"]}, ("missions.scenarios[0].path", "does not exist")),
     ({"scenarios": [{"path": "../maps/room-32-32-4-even-1.scen", "map": "nope"}]},

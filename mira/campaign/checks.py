@@ -1,20 +1,21 @@
 """Field checks and YAML reading for experiment definitions (`mira.campaign.definition`).
 
 Every check takes the file's error context `_Ctx`, so a failure is an `InputError` naming the
-file and the field path (`experiments/exp3.yaml: conditions[2].node_ceiling: ...`). The YAML
-reader rejects duplicate keys and reports the line and column of a malformed document.
+file and the field path (`experiments/exp3.yaml: conditions[2].node_ceiling: ...`); a numeric
+field is checked against its range declared in `mira.campaign.bounds` (`_bounded`), and the
+message names that range. The YAML reader rejects duplicate keys and reports the line and column
+of a malformed document.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable
-from numbers import Real
 from pathlib import Path
 from typing import Any, NoReturn
 
 import yaml
 
+from mira.campaign.bounds import INT64_MAX, Bound, bound
 from mira.campaign.spec import LIMITS
 from mira.errors import InputError
 from mira.util.numbers import is_int
@@ -77,31 +78,27 @@ def _show(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-INT_MAX = 2**63 - 1
+INT_MAX = INT64_MAX
 """The largest integer a definition may hold: records and manifests store integers as int64."""
+
+
+def _bounded(ctx: _Ctx, value: Any, where: str, name: str) -> Any:
+    """A value within the declared bound `name` (`mira.campaign.bounds.BOUNDS`), under the
+    file's size budget; the message names the range (and the budget field that caps it)."""
+    b = bound(name)
+    if not b.accepts(value, ctx.limits):
+        capped = b.limit is not None and b.high_for(ctx.limits) < b.high
+        budget = f" (limits.{b.limit}; raise it under `limits:` to allow more)" if capped else ""
+        ctx.fail(where, f"must be {b.describe(ctx.limits)}{budget}, got {_show(value)}")
+    return int(value) if b.kind is int else float(value)
 
 
 def _int(ctx: _Ctx, value: Any, where: str, minimum: int = 1, maximum: int = INT_MAX) -> int:
     """An integer in [minimum, maximum] (booleans are not integers)."""
-    if not is_int(value) or not minimum <= value <= maximum:
-        kind = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
-        ctx.fail(where, f"must be {kind} (at most {maximum:,d}), got {_show(value)}")
+    b = Bound(int, minimum, maximum)
+    if not b.accepts(value):
+        ctx.fail(where, f"must be {b.describe()}, got {_show(value)}")
     return int(value)
-
-
-def _number(ctx: _Ctx, value: Any, where: str, minimum: float | None = None,
-            positive: bool = False) -> float:
-    """A finite number (optionally > 0 or >= minimum)."""
-    ok = isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)
-    if ok and positive:
-        ok = value > 0
-    if ok and minimum is not None:
-        ok = value >= minimum
-    if not ok:
-        kind = ("a positive number" if positive else
-                f"a number >= {minimum}" if minimum is not None else "a finite number")
-        ctx.fail(where, f"must be {kind}, got {_show(value)}")
-    return float(value)
 
 
 def _text(ctx: _Ctx, value: Any, where: str) -> str:
@@ -131,18 +128,20 @@ def _unique(ctx: _Ctx, values: list, where: str) -> tuple:
 
 
 def _seeds(ctx: _Ctx, value: Any, where: str) -> tuple[int, ...]:
-    """Planner seeds: a count n (seeds 0..n-1) or an explicit list of non-negative integers."""
+    """Planner seeds: a count n (seeds 0..n-1) or an explicit list of seeds (bounds `seeds`,
+    `seeds[]`)."""
     if is_int(value):
-        count = _int(ctx, value, where)
-        if count > ctx.limits.seeds:
-            ctx.fail(where, f"{count:,d} seeds is more than the limit of {ctx.limits.seeds:,d} "
-                            "(raise limits.seeds in the definition to allow it)")
-        return tuple(range(count))
+        return tuple(range(_bounded(ctx, value, where, "seeds")))
+    if not isinstance(value, list) or not value:
+        ctx.fail(where, f"must be a count of seeds, {bound('seeds').describe(ctx.limits)}, or "
+                        f"a non-empty list of seeds, each {bound('seeds[]').describe()}, got "
+                        f"{_show(value)}")
     items = _items(ctx, value, where, scalar_ok=False)
     if len(items) > ctx.limits.seeds:
         ctx.fail(where, f"{len(items):,d} seeds is more than the limit of "
                         f"{ctx.limits.seeds:,d} (raise limits.seeds to allow it)")
-    return _unique(ctx, [_int(ctx, s, _at(where, i), 0) for i, s in enumerate(items)], where)
+    return _unique(ctx, [_bounded(ctx, s, _at(where, i), "seeds[]")
+                         for i, s in enumerate(items)], where)
 
 
 # ------------------------------------------------------------------------------ YAML reading

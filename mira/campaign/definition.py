@@ -6,24 +6,25 @@ list of labelled conditions. `load_definition` reads and validates one without e
 `mira.campaign.expand` turns it into a `Design`. The schema is documented in
 `experiments/README.md`. Every problem is an `InputError` naming the file and the field path
 (`experiments/exp3.yaml: conditions[2].node_ceiling: ...`); the field checks and the YAML
-reader are in `mira.campaign.checks`.
+reader are in `mira.campaign.checks`, the range of every numeric field in `mira.campaign.bounds`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from numbers import Real
 from pathlib import Path
 from typing import Any
 
 from mira.campaign.algorithms import AlgorithmEntry, _check_entries, _parse_entries, _with_overrides
+from mira.campaign.bounds import INT64_MAX, bound
 from mira.campaign.checks import (
     _at,
+    _bounded,
     _Ctx,
-    _int,
     _items,
     _mapping,
-    _number,
     _read_yaml,
     _seeds,
     _show,
@@ -133,18 +134,23 @@ def _parse_protocol(ctx: _Ctx, value: Any) -> Protocol:
     doc = _mapping(ctx, value, "protocol", _PROTOCOL_KEYS, ("deadline_s", "par_factor"))
     spu = doc.get("seeds_per_unit")
     return Protocol(
-        deadline_s=_number(ctx, doc["deadline_s"], "protocol.deadline_s", positive=True),
-        par_factor=_number(ctx, doc["par_factor"], "protocol.par_factor", minimum=1.0),
-        seeds_per_unit=None if spu is None else _int(ctx, spu, "protocol.seeds_per_unit"),
-        resamples=_int(ctx, doc.get("resamples", Protocol.resamples), "protocol.resamples"),
+        deadline_s=_bounded(ctx, doc["deadline_s"], "protocol.deadline_s",
+                            "protocol.deadline_s"),
+        par_factor=_bounded(ctx, doc["par_factor"], "protocol.par_factor",
+                            "protocol.par_factor"),
+        seeds_per_unit=None if spu is None else _bounded(ctx, spu, "protocol.seeds_per_unit",
+                                                         "protocol.seeds_per_unit"),
+        resamples=_bounded(ctx, doc.get("resamples", Protocol.resamples), "protocol.resamples",
+                           "protocol.resamples"),
     )
 
 
 def _parse_size(ctx: _Ctx, value: Any, where: str) -> tuple[int, int]:
-    """[height, width], positive integers."""
+    """[height, width], each within bound `maps.size[]`, height x width within the budget."""
     if not isinstance(value, list) or len(value) != 2:
-        ctx.fail(where, f"must be [height, width], got {_show(value)}")
-    h, w = _int(ctx, value[0], _at(where, 0)), _int(ctx, value[1], _at(where, 1))
+        ctx.fail(where, f"must be [height, width], each {bound('maps.size[]').describe(ctx.limits)}"
+                        f", got {_show(value)}")
+    h, w = (_bounded(ctx, value[i], _at(where, i), "maps.size[]") for i in (0, 1))
     if h * w > ctx.limits.map_cells:
         ctx.fail(where, f"{h} x {w} = {h * w:,d} cells is more than the limit of "
                         f"{ctx.limits.map_cells:,d} (raise limits.map_cells to allow it)")
@@ -158,12 +164,15 @@ def _family_maps(ctx: _Ctx, name: Any, value: Any, where: str,
     doc = _mapping(ctx, value, where, _FAMILY_KEYS, ("seeds",)) if isinstance(value, dict) \
         else {"seeds": value}
     items = _items(ctx, doc["seeds"], _at(where, "seeds"))
-    seeds = _unique(ctx, [_int(ctx, s, _at(_at(where, "seeds"), i), 0)
+    seeds = _unique(ctx, [_bounded(ctx, s, _at(_at(where, "seeds"), i), "maps.families.*.seeds[]")
                           for i, s in enumerate(items)], _at(where, "seeds"))
     raw = doc.get("params") or {}
     pwhere = _at(where, "params")
     if not isinstance(raw, dict):
         ctx.fail(pwhere, f"must be a mapping of parameter: value, got {_show(raw)}")
+    for k, v in raw.items():
+        if isinstance(v, Real) and not isinstance(v, bool):  # the family narrows the range
+            _bounded(ctx, v, _at(pwhere, str(k)), "maps.families.*.params.*")
     params = ctx.wrap(pwhere, lambda: make_params(name, **{str(k): v for k, v in raw.items()}))
     ctx.wrap(pwhere, lambda: params.validate(*size))
     values = {k: getattr(params, k) for k in raw}
@@ -225,19 +234,23 @@ def _parse_missions(ctx: _Ctx, value: Any, maps: tuple[MapSpec, ...]
             ctx.fail(_at(_at(w, "patterns"), i),
                      f"unknown pattern {_show(p)} (choose from: {', '.join(PATTERNS)})")
     counts = _items(ctx, doc["n_targets"], _at(w, "n_targets"))
-    counts = [_int(ctx, n, _at(_at(w, "n_targets"), i)) for i, n in enumerate(counts)]
-    for i, n in enumerate(counts):
-        if n > ctx.limits.targets:
-            ctx.fail(_at(_at(w, "n_targets"), i), f"{n:,d} targets is more than the limit of "
-                     f"{ctx.limits.targets:,d} (raise limits.targets to allow it)")
+    counts = [_bounded(ctx, n, _at(_at(w, "n_targets"), i), "missions.n_targets[]")
+              for i, n in enumerate(counts)]
+    per_map = _bounded(ctx, doc["per_map"], _at(w, "per_map"), "missions.per_map")
+    seed_base = _bounded(ctx, doc.get("seed_base", 0), _at(w, "seed_base"), "missions.seed_base")
+    if seed_base + per_map - 1 > INT64_MAX:  # mission seeds are seed_base .. + per_map - 1
+        ctx.fail(_at(w, "seed_base"), f"must be an integer in [0, {INT64_MAX - per_map + 1:,d}]"
+                 f" (mission seeds seed_base + 0 .. {per_map - 1:,d} stay within "
+                 f"{INT64_MAX:,d}), got {_show(seed_base)}")
     return MissionPlan(
         patterns=_unique(ctx, pats, _at(w, "patterns")),
         n_targets=_unique(ctx, counts, _at(w, "n_targets")),
-        per_map=_int(ctx, doc["per_map"], _at(w, "per_map")),
-        seed_base=_int(ctx, doc.get("seed_base", 0), _at(w, "seed_base"), 0),
-        clearance=_number(ctx, doc.get("clearance", 1.5), _at(w, "clearance"), minimum=0.0),
-        min_separation=_number(ctx, doc.get("min_separation", 6.0), _at(w, "min_separation"),
-                               minimum=0.0),
+        per_map=per_map,
+        seed_base=seed_base,
+        clearance=_bounded(ctx, doc.get("clearance", 1.5), _at(w, "clearance"),
+                           "missions.clearance"),
+        min_separation=_bounded(ctx, doc.get("min_separation", 6.0), _at(w, "min_separation"),
+                                "missions.min_separation"),
     )
 
 
@@ -252,7 +265,7 @@ def _parse_sequence(ctx: _Ctx, value: Any) -> Sequence:
     if kind not in (SEQUENCE_MISSION, SEQUENCE_PATROL):
         ctx.fail("sequence.kind", f"must be '{SEQUENCE_MISSION}' or '{SEQUENCE_PATROL}', "
                                   f"got {_show(kind)}")
-    epochs = _int(ctx, doc.get("epochs", 1), "sequence.epochs")
+    epochs = _bounded(ctx, doc.get("epochs", 1), "sequence.epochs", "sequence.epochs")
     if kind == SEQUENCE_MISSION and epochs != 1:
         ctx.fail("sequence.epochs", "only a patrol repeats (a mission sequence has 1 epoch)")
     return Sequence(kind, epochs)
@@ -267,7 +280,8 @@ def _closure(ctx: _Ctx, value: Any, where: str) -> tuple[str | None, int | None]
         return None, None
     doc = _mapping(ctx, value, where, _CLOSURE_KEYS, _CLOSURE_KEYS)
     return (_text(ctx, doc["event"], _at(where, "event")),
-            _int(ctx, doc["before_leg"], _at(where, "before_leg")))
+            _bounded(ctx, doc["before_leg"], _at(where, "before_leg"),
+                     "conditions[].closure.before_leg"))
 
 
 def _condition_algorithms(ctx: _Ctx, doc: dict, where: str,
@@ -288,13 +302,9 @@ def _condition_algorithms(ctx: _Ctx, doc: dict, where: str,
 
 
 def _ceiling(ctx: _Ctx, value: Any, where: str) -> int:
-    """A node ceiling: a positive integer no larger than the largest map allowed."""
-    ceiling = _int(ctx, value, where)
-    if ceiling > ctx.limits.map_cells:
-        ctx.fail(where, f"{ceiling:,d} nodes is more than the limit of "
-                        f"{ctx.limits.map_cells:,d} (limits.map_cells, the most cells a map may "
-                        "have)")
-    return ceiling
+    """A node ceiling: a positive integer no larger than the largest map allowed
+    (limits.map_cells)."""
+    return _bounded(ctx, value, where, "conditions[].node_ceiling")
 
 
 def _parse_limits(ctx: _Ctx, value: Any) -> Limits:
@@ -302,7 +312,7 @@ def _parse_limits(ctx: _Ctx, value: Any) -> Limits:
     if value is None:
         return LIMITS
     doc = _mapping(ctx, value, "limits", tuple(f.name for f in dataclasses.fields(Limits)))
-    return dataclasses.replace(LIMITS, **{k: _int(ctx, v, _at("limits", k))
+    return dataclasses.replace(LIMITS, **{k: _bounded(ctx, v, _at("limits", k), f"limits.{k}")
                                           for k, v in doc.items()})
 
 

@@ -16,8 +16,7 @@ from mira.cli.common import (
     ResultsDirOpt,
     SeedOpt,
     app,
-    check_analysis_options,
-    check_jobs,
+    number_option,
 )
 from mira.errors import InputError
 
@@ -82,23 +81,25 @@ def validate_cmd(
 @app.command("run")
 def run_cmd(
     experiment: ExpArg,
-    jobs: Annotated[int, typer.Option(
+    jobs: Annotated[int, number_option(
         "--jobs", "-j", help="Parallel workers (loky: at most the CPUs available and the "
                              "runs pending).")] = 2,
     backend: Annotated[str, typer.Option(help="loky (this machine) or dask (a cluster).")
                        ] = "loky",
     address: Annotated[str | None, typer.Option(
         help="Dask scheduler address, e.g. tcp://HOST:8786 (with --backend dask).")] = None,
-    limit: Annotated[int | None, typer.Option(help="Run at most N pending keys.")] = None,
+    limit: Annotated[int | None, number_option(
+        "--limit", help="Run at most N pending keys.")] = None,
     algorithms: Annotated[str | None, typer.Option(
         help="Only these algorithms, comma-separated.")] = None,
     retry_errors: Annotated[bool, typer.Option(
         "--retry-errors", help="Rerun the keys whose record has status error.")] = False,
     memory: Annotated[bool, typer.Option(
         "--memory/--no-memory",
-        help="Record peak memory: the worker's RSS growth during the timed planning call "
+        help="Record mem_growth_mb: the worker's RSS growth during the timed planning call "
              "(Linux /proc; without a writable /proc/self/clear_refs, a separate untimed "
-             "tracemalloc pass).")
+             "tracemalloc pass); growth, not a per-run peak (memory the worker reuses is not "
+             "counted). held_bytes and the machine load are recorded either way.")
     ] = True,
     experiments_dir: ExperimentsDirOpt = Path("experiments"),
     manifests_dir: ManifestsDirOpt = Path("manifests"),
@@ -112,14 +113,10 @@ def run_cmd(
     from mira.run.store import check_results_folder
     from mira.workspace import ensure_manifest
 
-    check_jobs(jobs)
     if backend not in ("loky", "dask"):
         raise InputError(f"--backend {backend}: choose loky or dask")
     if backend == "dask" and not address:
         raise InputError("--backend dask needs --address tcp://HOST:PORT")
-    if limit is not None and limit < 1:
-        raise InputError(f"--limit {limit}: must be at least 1 (leave it out to run every "
-                         "pending key)")
     algs = [a.strip() for a in algorithms.split(",") if a.strip()] if algorithms else None
     check_results_folder(results_dir)  # before freezing: a file there fails fast
     manifest = ensure_manifest(experiment, experiments_dir, manifests_dir)
@@ -155,7 +152,6 @@ def analyze_cmd(
     """Tables and figures of an experiment's records (results/EXP/tables, figures)."""
     from mira.workspace import analyze_experiment
 
-    check_analysis_options(resamples)
     result = analyze_experiment(experiment, experiments_dir, manifests_dir, results_dir,
                                 resamples=resamples, seed=seed,
                                 allow_incomplete=allow_incomplete)

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
+from mira.campaign.bounds import bound, check_option
+from mira.campaign.spec import Limits
 from mira.errors import InputError
 
 app = typer.Typer(
@@ -84,21 +87,33 @@ ManifestsDirOpt = Annotated[Path, typer.Option(
     "--manifests-dir", help="Folder of frozen manifests.")]
 ResultsDirOpt = Annotated[Path, typer.Option("--results-dir", help="Folder of run results.")]
 
-ResamplesOpt = Annotated[int | None, typer.Option(
-    help="Bootstrap resamples (default: the manifest's protocol).")]
-SeedOpt = Annotated[int, typer.Option(help="Seed of the bootstrap and Monte-Carlo draws.")]
+
+def bounded(option: str, limits: Limits | None = None) -> Callable[[Any], int | float]:
+    """The `parser=` of a numeric option: its value within the range declared for it in
+    `mira.campaign.bounds.BOUNDS` (under the size budget `limits`, if given). A bad value is an
+    InputError (`--seed -1: must be an integer in [0, ...]`): one line, exit 2, raised while
+    the arguments are parsed, before the command does anything."""
+
+    def parse(text: Any) -> int | float:
+        return check_option(option, text, limits)
+
+    parse.__name__ = f"bounded({option})"
+    parse.option, parse.limits = option, limits  # read by tests/test_bounds.py
+    return parse
+
+
+def number_option(option: str, *aliases: str, limits: Limits | None = None,
+                  **kwargs: Any) -> Any:
+    """`typer.Option` of a numeric option, parsed by `bounded(option)`."""
+    metavar = "<int>" if bound(option).kind is int else "<float>"
+    return typer.Option(option, *aliases, parser=bounded(option, limits), metavar=metavar,
+                        **kwargs)
+
+
+ResamplesOpt = Annotated[int | None, number_option(
+    "--resamples", help="Bootstrap resamples (default: the manifest's protocol).")]
+SeedOpt = Annotated[int, number_option("--seed",
+                                       help="Seed of the bootstrap and Monte-Carlo draws.")]
 AllowIncompleteOpt = Annotated[bool, typer.Option(
     "--allow-incomplete", help="Analyse even when records are missing (tables say so).")]
-JobsOpt = Annotated[int, typer.Option("--jobs", "-j", help="Parallel workers.")]
-
-
-def check_analysis_options(resamples: int | None) -> None:
-    """InputError for a bootstrap too small to give a percentile CI."""
-    if resamples is not None and resamples < 100:
-        raise InputError(f"--resamples {resamples}: use at least 100")
-
-
-def check_jobs(jobs: int) -> None:
-    """InputError for fewer than one worker."""
-    if jobs < 1:
-        raise InputError(f"--jobs {jobs}: must be at least 1")
+JobsOpt = Annotated[int, number_option("--jobs", "-j", help="Parallel workers.")]

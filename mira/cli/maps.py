@@ -16,6 +16,7 @@ from mira.cli.common import (
     MapArg,
     maps_app,
     missions_app,
+    number_option,
     parse_params,
     print_json,
     require_suffix,
@@ -37,9 +38,9 @@ def maps_generate(
                                           show_default=False)],
     out: Annotated[Path, typer.Option("--out", "-o", help="Output map: .npy or .map.",
                                       show_default=False)],
-    seed: Annotated[int, typer.Option(help="Generator seed.")] = 0,
-    height: Annotated[int, typer.Option(help="Rows.")] = 96,
-    width: Annotated[int, typer.Option(help="Columns.")] = 128,
+    seed: Annotated[int, number_option("--seed", help="Generator seed.")] = 0,
+    height: Annotated[int, number_option("--height", help="Rows.")] = 96,
+    width: Annotated[int, number_option("--width", help="Columns.")] = 128,
     param: Annotated[list[str], typer.Option(
         "--param", "-p", help="Override a family parameter, KEY=VALUE (repeatable).")] = [],  # noqa: B006
     allow_large: Annotated[bool, typer.Option(
@@ -50,8 +51,6 @@ def maps_generate(
     from mira.grid.io import closures_path, save_closures, save_grid
 
     require_suffix(out, (".npy", ".map"), "--out")
-    if height < 1 or width < 1:
-        raise InputError(f"--height {height} --width {width}: both must be positive")
     if height * width > LIMITS.map_cells and not allow_large:
         raise InputError(f"--height {height} --width {width}: {height * width:,d} cells is more "
                          f"than the limit of {LIMITS.map_cells:,d} (pass --allow-large)")
@@ -112,15 +111,16 @@ def missions_generate(
     map_path: MapArg,
     pattern: Annotated[str, typer.Option(
         help="cross-zone, distributed, clustered, random or alternating.")] = "random",
-    targets: Annotated[int, typer.Option(help="Number of inspection targets (legs).")] = 6,
-    seed: Annotated[int, typer.Option(help="Mission seed.")] = 0,
-    clearance: Annotated[float, typer.Option(help="Minimum pose clearance, cells.")] = 1.5,
-    min_separation: Annotated[float, typer.Option(help="Minimum pose spacing, cells.")] = 6.0,
+    targets: Annotated[int, number_option(
+        "--targets", limits=LIMITS, help="Number of inspection targets (legs).")] = 6,
+    seed: Annotated[int, number_option("--seed", help="Mission seed.")] = 0,
+    clearance: Annotated[float, number_option(
+        "--clearance", help="Minimum pose clearance, cells.")] = 1.5,
+    min_separation: Annotated[float, number_option(
+        "--min-separation", help="Minimum pose spacing, cells.")] = 6.0,
     as_json: JsonOpt = False,
 ) -> None:
     """Draw an ordered mission (deployment pose + targets) and print it as --poses text."""
-    if not 1 <= targets <= LIMITS.targets:
-        raise InputError(f"--targets {targets}: must be between 1 and {LIMITS.targets:,d}")
     from mira.grid.families import closure_keep_out
     from mira.grid.io import load_closures, load_grid
     from mira.grid.missions import format_poses, generate_mission

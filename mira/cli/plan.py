@@ -12,6 +12,7 @@ from mira.cli.common import (
     JsonOpt,
     MapArg,
     app,
+    number_option,
     print_json,
     require_suffix,
 )
@@ -80,10 +81,11 @@ def plan(
              'e.g. "./my_planner --flag"; run in the current folder.')] = None,
     profile: Annotated[str | None, typer.Option(
         help="Planner profile (default: the algorithm's first).")] = None,
-    seed: Annotated[int, typer.Option(help="Planner seed.")] = 0,
-    ceiling: Annotated[int | None, typer.Option(
-        help="Resident-node ceiling (graph planners).")] = None,
-    deadline: Annotated[float, typer.Option(help="Deadline per mission, seconds.")] = DEADLINE_S,
+    seed: Annotated[int, number_option("--seed", help="Planner seed.")] = 0,
+    ceiling: Annotated[int | None, number_option(
+        "--ceiling", help="Resident-node ceiling (graph planners).")] = None,
+    deadline: Annotated[float, number_option(
+        "--deadline", help="Deadline per mission, seconds.")] = DEADLINE_S,
     as_json: JsonOpt = False,
     out: Annotated[Path | None, typer.Option(
         "--out", "-o", help="Write the paths file (accepted by `mira verify`).")] = None,
@@ -109,10 +111,6 @@ def plan(
     require_suffix(plot, (".png",), "--plot")
     algorithm = _plugin_algorithm(algorithm, command)
     get_spec(algorithm).factory(profile)
-    if ceiling is not None and ceiling < 1:
-        raise InputError(f"--ceiling {ceiling}: must be a positive number of nodes")
-    if not deadline > 0:
-        raise InputError(f"--deadline {deadline}: must be positive")
     grid = load_grid(map_path)
     mframe = _map_frame(grid, frame)
     pose_arr = _cell_poses(poses, mframe)

@@ -17,8 +17,6 @@ from mira.cli.common import (
     ResultsDirOpt,
     SeedOpt,
     app,
-    check_analysis_options,
-    check_jobs,
 )
 from mira.errors import InputError
 
@@ -40,7 +38,6 @@ def report_cmd(
     counts, validation state, every table and figure, paper vs ours, and provenance."""
     from mira.workspace import analyze_experiment
 
-    check_analysis_options(resamples)
     if out is not None and out.is_dir():
         raise InputError(f"--out {out}: is a folder, not a file")
     if out is not None and out.suffix.lower() not in (".html", ".htm"):
@@ -68,7 +65,6 @@ def paper_cmd(
     recorded), then write results/index.html linking the nine reports."""
     from mira.workspace import PAPER_EXPERIMENTS, run_paper
 
-    check_jobs(jobs)
     names = ([e.strip() for e in experiments.split(",") if e.strip()] if experiments
              else list(PAPER_EXPERIMENTS))
     entries, index = run_paper(names, experiments_dir, manifests_dir, results_dir, jobs=jobs,
