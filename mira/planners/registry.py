@@ -184,12 +184,11 @@ _SPECS: list[PlannerSpec] = [
                 "reference; profile grid: the grid path without the shortcut).",
                 {DEFAULT_PROFILE: AStarPlanner, "grid": lambda: AStarPlanner(shortcut=False)}),
     PlannerSpec("prm", "PRM: uniform samples, k = 10 nearest, one persistent roadmap per "
-                "mission.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm", k=10)}),
+                "mission.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm")}),
     PlannerSpec("prm-star", "PRM*: uniform samples, k = ceil(e (1 + 1/2) ln n) nearest, "
                 "persistent.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm-star", k=None)}),
     PlannerSpec("prm-rebuild", "PRM-Rebuild: a fresh uniform k = 10 PRM for every leg (no "
-                "reuse).", {DEFAULT_PROFILE: lambda: PRMRebuildPlanner(name="prm-rebuild",
-                                                                        k=10)}),
+                "reuse).", {DEFAULT_PROFILE: PRMRebuildPlanner}),
     PlannerSpec("hg-prm", "HG-PRM: per-query heuristic-guided sampling layers, dynamic k and "
                 "dynamic-weight A* (2D adaptation; ceiling-exempt).",
                 {DEFAULT_PROFILE: HGPRMPlanner}),

@@ -37,7 +37,6 @@ class MiraConfig:
     b_seg: int = 4
     tau0: float = 0.35
     dtau: float = 0.15
-    zeta: float = 1.0
     k_cool: int = 2
     coarse_factor: int = 2
     """Block size of the guides' coarse grid when `multires` is off (the paper's reading)."""

@@ -45,6 +45,8 @@ class Diagnosis:
     path_dist: np.ndarray  # (K,) distance of each sample to the raw path polyline; inf on failure
     success: bool
     raw_length: float
+    rho_s: float = 1.0
+    """The support radius (in h) the evidence was measured with: refinement's too."""
 
 
 def point_polyline_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
@@ -112,7 +114,7 @@ def diagnose(samples: np.ndarray, nodes: np.ndarray, h: float, *, success: bool,
         severe=bool(es >= cfg.zeta),
         detour=detour, deviation=deviation, search_load=search_load, score=score,
         delta=delta, path_dist=path_dist, success=success,
-        raw_length=float(raw_length),
+        raw_length=float(raw_length), rho_s=float(cfg.rho_s),
     )
 
 

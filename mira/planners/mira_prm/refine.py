@@ -31,7 +31,6 @@ class RefineConfig:
     """Constants of the refinement (spec 7.4 / section 10 defaults); distances are in units of h."""
 
     b_batch: int = 8  # max cells per batch
-    rho_s: float = 1.0  # support radius (A-/B-supported samples; sparse threshold)
     uf_trigger: float = 0.15  # support gap iff Uf >= uf_trigger or severe
     dev_trigger: float = 1.0  # deviation iff Dev >= dev_trigger
     dt_trigger: float = 0.15  # detour iff Dt >= dt_trigger
@@ -149,10 +148,10 @@ def evidence_aligned_refine(grid: OccupancyGrid, diag: Diagnosis, samples: np.nd
     detour = diag.detour >= cfg.dt_trigger
     if disconnected:
         n = stage_bridges(free, clear, at, samples, guide, nodes, comp, s_idx, t_idx, h,
-                          cfg.rho_s, out, kinds, links, n)
+                          diag.rho_s, out, kinds, links, n)
     if gap and n < cap:
         n = stage_ranked(free, clear, at, samples, nodes, delta, np.zeros(len(delta)),
-                         cfg.rho_s, SPARSE, cfg.nms * h, out, kinds, links, n)
+                         diag.rho_s, SPARSE, cfg.nms * h, out, kinds, links, n)
     if deviated and n < cap:
         n = stage_ranked(free, clear, at, samples, nodes, path_dist, delta, cfg.sep_dist * h,
                          SEPARATED, cfg.nms * h, out, kinds, links, n)
