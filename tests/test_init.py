@@ -72,7 +72,7 @@ def test_init_copies_definitions_manifests_template_and_readme(study):
         assert cmd in readme
     assert "copy or link" not in readme                  # the maps are there: nothing to do
     assert len(_dataset_files()) >= 60 and any(p.suffix == ".scen" for p in _dataset_files())
-    from mira.cli.common import app
+    from mira.cli.app import app
 
     has_report = any(c.name == "report" for c in app.registered_commands)
     assert ("mira report" in readme) == has_report
@@ -91,7 +91,7 @@ def test_smoke_runs_validates_and_analyses_inside_the_study(study, capsys, monke
     assert code == 0, err
     assert "table4_pairwise_effects" in out
     assert (study / "results" / "smoke" / "tables" / "table3_topology_success.md").is_file()
-    from mira.cli.common import app
+    from mira.cli.app import app
 
     if any(c.name == "report" for c in app.registered_commands):      # when it exists
         code, out, err = run(["report", "smoke", "--resamples", "200"], capsys)

@@ -177,3 +177,14 @@ def _parse_number(text: str, kind: type) -> int | float | None:
         return int(text) if kind is int else float(text)
     except ValueError:
         return None
+
+
+def check_map_size(height: int, width: int, allow_large: bool = False,
+                   limits: Limits | None = None) -> None:
+    """A generated map's cells within the size budget (`limits.map_cells`) unless allowed."""
+    from mira.campaign.spec import LIMITS
+
+    cap = (limits or LIMITS).map_cells
+    if height * width > cap and not allow_large:
+        raise InputError(f"--height {height} --width {width}: {height * width:,d} cells is more "
+                         f"than the limit of {cap:,d} (pass --allow-large)")

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from mira.util.seeding import rng_for, stable_key
+from mira.util.seeding import run_rng, stable_key
 
 DEADLINE_S = 60.0
 """Per-mission wall-clock deadline, seconds (the paper's; a manifest's protocol may differ)."""
@@ -144,7 +144,7 @@ class RunSpec:
 
     def rng(self):
         """The run's own random generator, from the run key fields only."""
-        return rng_for(self.run_key, self.seed)
+        return run_rng(self.run_key, self.seed)
 
     def overrides_dict(self) -> dict:
         """Overrides as a dict."""

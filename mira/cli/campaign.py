@@ -15,13 +15,11 @@ from mira.cli.common import (
     ResamplesOpt,
     ResultsDirOpt,
     SeedOpt,
-    app,
     number_option,
 )
 from mira.errors import InputError
 
 
-@app.command("list")
 def list_cmd(experiments_dir: ExperimentsDirOpt = Path("experiments")) -> None:
     """List the experiment definitions: run keys, records and the measured run time."""
     from mira.campaign.expand import list_experiments
@@ -37,7 +35,6 @@ def list_cmd(experiments_dir: ExperimentsDirOpt = Path("experiments")) -> None:
                    f"{r.title}")
 
 
-@app.command("freeze")
 def freeze_cmd(experiment: ExpArg, experiments_dir: ExperimentsDirOpt = Path("experiments"),
                manifests_dir: ManifestsDirOpt = Path("manifests")) -> None:
     """Freeze an experiment: build its maps and missions and write a hashed manifest."""
@@ -50,7 +47,6 @@ def freeze_cmd(experiment: ExpArg, experiments_dir: ExperimentsDirOpt = Path("ex
                f"missions, {len(m.runs):,d} run keys ({m.expected_records:,d} records)")
 
 
-@app.command("validate")
 def validate_cmd(
     experiment: ExpArg,
     deep: Annotated[bool, typer.Option(
@@ -78,7 +74,6 @@ def validate_cmd(
     typer.echo(f"clean: {scope}")
 
 
-@app.command("run")
 def run_cmd(
     experiment: ExpArg,
     jobs: Annotated[int, number_option(
@@ -139,7 +134,6 @@ def run_cmd(
                    "rerun alone and recorded normally")
 
 
-@app.command("analyze")
 def analyze_cmd(
     experiment: ExpArg,
     resamples: ResamplesOpt = None,
@@ -158,7 +152,6 @@ def analyze_cmd(
     typer.echo(result.text())
 
 
-@app.command("repair")
 def repair_cmd(experiment: ExpArg, results_dir: ResultsDirOpt = Path("results"),
                manifests_dir: ManifestsDirOpt = Path("manifests")) -> None:
     """Move unreadable or foreign record part files into results/EXP/quarantine/, and records

@@ -6,10 +6,9 @@ from typing import Annotated
 
 import typer
 
-from mira.cli.common import JsonOpt, app, print_json
+from mira.cli.common import JsonOpt, print_json
 
 
-@app.command("check-planner")
 def check_planner(
     target: Annotated[str | None, typer.Argument(
         help="An algorithm name (see `mira algorithms`) or a plug-in class module:Class / "

@@ -1,4 +1,4 @@
-"""What every command module shares: the typer apps, argument types and output helpers."""
+"""What every command module shares: argument types, option parsers and output helpers."""
 
 from __future__ import annotations
 
@@ -13,38 +13,6 @@ import typer
 from mira.campaign.bounds import bound, check_option
 from mira.campaign.spec import Limits
 from mira.errors import InputError
-
-app = typer.Typer(
-    help="MIRA: ordered inspection-route planning and benchmarking on occupancy grids.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    context_settings={"help_option_names": ["-h", "--help"]},
-)
-maps_app = typer.Typer(help="Generate, inspect and draw occupancy-grid maps.",
-                       no_args_is_help=True)
-missions_app = typer.Typer(help="Draw ordered inspection missions on a map.",
-                           no_args_is_help=True)
-
-
-def _version(value: bool) -> None:
-    if value:
-        from importlib.metadata import version
-
-        typer.echo(f"mira {version('mira')}")
-        raise typer.Exit()
-
-
-@app.callback()
-def _root(
-    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
-                                          help="Print the version and exit.")] = False,
-) -> None:
-    """MIRA: ordered inspection-route planning and benchmarking on occupancy grids."""
-
-
-app.add_typer(maps_app, name="maps")
-app.add_typer(missions_app, name="missions")
 
 MapArg = Annotated[
     Path,

@@ -7,15 +7,7 @@ from typing import Annotated
 
 import typer
 
-from mira.cli.common import app
 
-
-def _has_command(name: str) -> bool:
-    return any((c.name or (c.callback.__name__ if c.callback else "")) == name
-               for c in app.registered_commands)
-
-
-@app.command("init")
 def init_cmd(
     directory: Annotated[Path, typer.Argument(
         help="The study folder to create (must not exist, or be empty).", show_default=False)],
@@ -28,7 +20,7 @@ def init_cmd(
     run/validate/analyze` inside it."""
     from mira.workspace import init_study_folder
 
-    out = init_study_folder(directory, force=force, has_report=_has_command("report"))
+    out = init_study_folder(directory, force=force, has_report=True)
     kept = f", kept {len(out.kept)} existing" if out.kept else ""
     typer.echo(f"initialised {directory}/: wrote {len(out.written)} files{kept} "
                f"(definitions, manifests and the maps they read, from {out.source})")

@@ -14,17 +14,13 @@ from mira.cli.common import (
     JsonOpt,
     ManifestsDirOpt,
     MapArg,
-    maps_app,
-    missions_app,
     number_option,
     parse_params,
     print_json,
     require_suffix,
 )
-from mira.errors import InputError
 
 
-@maps_app.command("families")
 def maps_families() -> None:
     """List the procedural map families and their parameters."""
     from mira.grid.families import family_help, family_names
@@ -32,7 +28,6 @@ def maps_families() -> None:
     typer.echo("\n\n".join(family_help(name) for name in family_names()))
 
 
-@maps_app.command("generate")
 def maps_generate(
     family: Annotated[str, typer.Argument(help="Family name (see `mira maps families`).",
                                           show_default=False)],
@@ -47,13 +42,12 @@ def maps_generate(
         "--allow-large", help=f"Allow maps of more than {LIMITS.map_cells:,d} cells.")] = False,
 ) -> None:
     """Generate a seeded map; closure events (gate-closure) go to <out>.closures.json."""
+    from mira.campaign.bounds import check_map_size
     from mira.grid.families import generate_map
     from mira.grid.io import closures_path, save_closures, save_grid
 
     require_suffix(out, (".npy", ".map"), "--out")
-    if height * width > LIMITS.map_cells and not allow_large:
-        raise InputError(f"--height {height} --width {width}: {height * width:,d} cells is more "
-                         f"than the limit of {LIMITS.map_cells:,d} (pass --allow-large)")
+    check_map_size(height, width, allow_large)
     gm = generate_map(family, seed, height, width, **parse_params(param))
     save_grid(gm.grid, out)
     msg = f"wrote {out} ({gm.grid.height}x{gm.grid.width}, {100 * gm.grid.free_fraction:.1f}% free)"
@@ -63,7 +57,6 @@ def maps_generate(
     typer.echo(msg)
 
 
-@maps_app.command("info")
 def maps_info(map_path: MapArg, as_json: JsonOpt = False) -> None:
     """Size, free fraction and 4-connected free components of a map."""
     from mira.grid.io import load_grid
@@ -76,7 +69,6 @@ def maps_info(map_path: MapArg, as_json: JsonOpt = False) -> None:
         typer.echo(info.to_text())
 
 
-@maps_app.command("show")
 def maps_show(
     map_path: MapArg,
     out: Annotated[Path, typer.Option("--out", "-o", help="Output PNG.", show_default=False)],
@@ -85,7 +77,7 @@ def maps_show(
 ) -> None:
     """Draw a map (obstacles, closure cells if any, poses in visit order) as PNG."""
     from mira.grid.io import load_closures, load_grid
-    from mira.grid.missions import parse_poses
+    from mira.grid.missions import check_in_bounds, parse_poses
     from mira.plotting import plot_map
 
     require_suffix(out, (".png",), "--out")
@@ -93,20 +85,12 @@ def maps_show(
     pose_arr = None
     if poses is not None:
         pose_arr = parse_poses(poses)
-        _check_in_grid(grid, pose_arr)
+        check_in_bounds(grid, pose_arr)
     closures = load_closures(map_path, shape=grid.shape)
     plot_map(grid, out, poses=pose_arr, closures=closures)
     typer.echo(f"wrote {out}")
 
 
-def _check_in_grid(grid, poses) -> None:
-    for k, (r, c) in enumerate(poses):
-        if not grid.in_bounds(int(r), int(c)):
-            raise InputError(f"--poses: pose {k} at ({r},{c}) is outside the "
-                             f"{grid.height}x{grid.width} grid")
-
-
-@missions_app.command("generate")
 def missions_generate(
     map_path: MapArg,
     pattern: Annotated[str, typer.Option(
@@ -139,7 +123,6 @@ def missions_generate(
 
 
 
-@maps_app.command("export")
 def maps_export(
     experiment: ExpArg,
     out: Annotated[Path, typer.Option("--out", "-o", help="Output folder.",

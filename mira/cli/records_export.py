@@ -7,14 +7,13 @@ from typing import Annotated
 
 import typer
 
-from mira.cli.common import ExpArg, ExperimentsDirOpt, ManifestsDirOpt, ResultsDirOpt, app
+from mira.cli.common import ExpArg, ExperimentsDirOpt, ManifestsDirOpt, ResultsDirOpt
 from mira.errors import InputError
 
 FORMATS = ("ompl",)
 """The export formats: `ompl`, OMPL benchmark logs (Planner Arena, docs/planner-arena.md)."""
 
 
-@app.command("export")
 def export_cmd(
     experiment: ExpArg,
     fmt: Annotated[str, typer.Option(

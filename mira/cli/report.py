@@ -16,12 +16,10 @@ from mira.cli.common import (
     ResamplesOpt,
     ResultsDirOpt,
     SeedOpt,
-    app,
 )
 from mira.errors import InputError
 
 
-@app.command("report")
 def report_cmd(
     experiment: ExpArg,
     out: Annotated[Path | None, typer.Option(
@@ -49,7 +47,6 @@ def report_cmd(
                f"figures, {result.records_used} records)")
 
 
-@app.command("paper")
 def paper_cmd(
     experiments: Annotated[str | None, typer.Option(
         help="Comma-separated campaigns (default: exp1 ... exp9, the whole paper).")] = None,

@@ -408,6 +408,14 @@ def _pose_label(i: int, cell: tuple[int, int]) -> str:
     return f"{name} at ({cell[0]},{cell[1]})"
 
 
+def check_in_bounds(grid: OccupancyGrid, poses: np.ndarray, source: str = "--poses") -> None:
+    """Raise InputError naming the first pose outside the grid (obstacles allowed: drawing)."""
+    for k, (r, c) in enumerate(np.asarray(poses).tolist()):
+        if not grid.in_bounds(int(r), int(c)):
+            raise InputError(f"{source}: pose {k} at ({r},{c}) is outside the "
+                             f"{grid.height}x{grid.width} grid")
+
+
 def check_poses(grid: OccupancyGrid, poses: np.ndarray, source: str = "--poses") -> None:
     """Raise InputError unless the poses are >= 2 in-bounds free cells, each leg connected."""
     arr = np.asarray(poses)

@@ -31,3 +31,8 @@ def seed_sequence(*fields: object) -> np.random.SeedSequence:
 def rng_for(*fields: object) -> np.random.Generator:
     """The per-run random generator for these fields."""
     return np.random.default_rng(seed_sequence(*fields))
+
+
+def run_rng(run_key: str, seed: int) -> np.random.Generator:
+    """The random generator of one run: its key and seed (campaign runs and `mira plan`)."""
+    return rng_for(run_key, seed)

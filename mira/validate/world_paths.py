@@ -18,7 +18,7 @@ import numpy as np
 from mira.errors import InputError
 from mira.grid.frame import MapFrame, world_pairs, world_points
 from mira.util.atomic import write_text_atomic
-from mira.validate.paths_file import PathsFile, read_paths_document
+from mira.validate.paths_file import PathsFile, read_paths_document, read_paths_file
 
 WORLD = "world"
 _PAIR = re.compile(r"\[\s*(-?[0-9.eE+-]+),\s*(-?[0-9.eE+-]+)\s*\]")
@@ -67,3 +67,17 @@ def write_world_paths_file(path: str | os.PathLike, frame: MapFrame, poses: np.n
     }
     text = _PAIR.sub(r"[\1, \2]", json.dumps(doc, indent=1))       # one line per point
     write_text_atomic(path, text + "\n")
+
+
+def read_paths_in_frame(path: str | os.PathLike, frame: MapFrame | None) -> PathsFile:
+    """A paths file as cells: world points converted with `frame`, else the cells format (a
+    file in the map frame read without one is refused, saying to pass --frame world)."""
+    if frame is not None:
+        return read_world_paths_file(path, frame)
+    try:
+        return read_paths_file(path)
+    except InputError as exc:
+        if file_frame(path) == WORLD:
+            raise InputError(f"{path}: is in the map frame (\"frame\": \"world\", metres): "
+                             "verify it with --frame world") from None
+        raise exc
