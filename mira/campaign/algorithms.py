@@ -5,8 +5,8 @@ An entry is `name` or `{name, profile, overrides}`; a plug-in entry adds `entry:
 definition's folder; `honours_ceiling: true` when a node ceiling binds it). A condition's
 per-algorithm overrides merge into the entries it runs. Each distinct configuration is built
 once while the file loads, so an unknown parameter or a value of the wrong kind fails naming
-its field; the value an override replaces comes from the planner registry
-(`parameter_default`).
+its field; the parameters and their ranges are the planners' declared data
+(`mira.planners.parameters`).
 """
 
 from __future__ import annotations
@@ -19,14 +19,13 @@ from typing import Any
 
 from mira.campaign.checks import _at, _Ctx, _items, _mapping, _show, _unique
 from mira.campaign.spec import canonical_overrides
+from mira.planners.parameters import check_value, declared_parameters
 from mira.planners.registry import (
     PlannerSpec,
     get_spec,
     make_planner,
-    parameter_default,
     register_plugin,
 )
-from mira.util.numbers import is_int
 
 _ALGORITHM_KEYS = ("name", "profile", "overrides", "entry", "command", "honours_ceiling")
 
@@ -138,40 +137,22 @@ def _parse_entries(ctx: _Ctx, value: Any, where: str) -> tuple[AlgorithmEntry, .
     return tuple(entries)
 
 
-def _type_error(default: Any, value: Any) -> str | None:
-    """Why `value` cannot replace `default` (bool/int/float/str/tuple kinds), or None."""
-    if default is None:
-        return None
-    if isinstance(default, bool):
-        return None if isinstance(value, bool) else "must be true or false"
-    if isinstance(default, int):
-        return None if is_int(value) else "must be an integer"
-    if isinstance(default, float):
-        return None if isinstance(value, int | float) and not isinstance(value, bool) \
-            else "must be a number"
-    if isinstance(default, str):
-        return None if isinstance(value, str) else "must be a string"
-    if isinstance(default, tuple):
-        if not isinstance(value, list) or len(value) != len(default):
-            return f"must be a list of {len(default)} values"
-        errs = [_type_error(d, v) for d, v in zip(default, value, strict=True)]
-        return next((f"item {i}: {e}" for i, e in enumerate(errs) if e), None)
-    return None
-
-
 def _check_entry(ctx: _Ctx, entry: AlgorithmEntry, where: str) -> None:
-    """Build the planner once per distinct configuration, so bad overrides fail at load."""
+    """Check each override against the planner's declared parameters (name, type, range),
+    then build the planner once per distinct configuration, so bad overrides fail at load."""
     key = (entry.name, entry.profile, entry.overrides_json)
     if key in ctx.checked:
         return
-    ctx.wrap(where, lambda: make_planner(entry.name, entry.profile, entry.overrides))
     dkey = (entry.name, entry.profile)
     if dkey not in ctx.defaults:
-        ctx.defaults[dkey] = make_planner(entry.name, entry.profile)
+        ctx.defaults[dkey] = ctx.wrap(where, lambda: make_planner(entry.name, entry.profile))
+    params = declared_parameters(ctx.defaults[dkey])
     for param, value in entry.overrides.items():
-        problem = _type_error(parameter_default(ctx.defaults[dkey], param, entry.name), value)
-        if problem:
-            ctx.fail(_at(where, param), f"{problem}, got {_show(value)}")
+        if param not in params:
+            ctx.fail(_at(where, param), f"unknown parameter '{param}' of '{entry.name}' (its "
+                                        f"parameters: {', '.join(params) or 'none'})")
+        ctx.wrap(_at(where, param), lambda p=params[param], v=value: check_value(p, v, ""))
+    ctx.wrap(where, lambda: make_planner(entry.name, entry.profile, entry.overrides))
     ctx.checked.add(key)
 
 

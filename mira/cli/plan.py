@@ -22,22 +22,38 @@ FrameOpt = Annotated[str, typer.Option(
     "a ROS YAML map: origin = the lower-left pixel's corner, y up).")]
 
 
-def algorithms() -> None:
+def algorithms(
+    name: Annotated[str | None, typer.Argument(
+        help="Show this algorithm's profiles and parameters (name, type, default, range).",
+        show_default=False)] = None,
+) -> None:
     """List every planner: the built-ins, then the plug-ins installed packages register
-    (entry-point group `mira.planners`), each with where it comes from."""
-    from mira.planners.registry import REGISTRY, installed_plugins
+    (entry-point group `mira.planners`), each with where it comes from; with a NAME, that
+    planner's profiles and its parameters, the keys a definition's `overrides:` can set."""
+    from mira.planners.registry import REGISTRY, get_spec, installed_plugins
 
+    if name is not None:
+        from mira.planners.parameters import declared_parameters
+
+        spec = get_spec(name)
+        typer.echo(f"{spec.name}: {spec.describe()}")
+        for profile in spec.profiles:
+            params = declared_parameters(spec.factory(profile))
+            typer.echo(f"\nprofile {profile}: {len(params)} parameters")
+            for p in params.values():
+                typer.echo(f"  {p.name:28s} {p.kind:12s} {p.default!r:>14}  {p.range_text()}")
+        return
     for spec in REGISTRY.values():
         extra = f" [profiles: {', '.join(spec.profiles)}]" if len(spec.profiles) > 1 else ""
-        typer.echo(f"{spec.name:26s} {spec.description}{extra}")
+        typer.echo(f"{spec.name:26s} {spec.describe()}{extra}")
     plugins = installed_plugins()
     if plugins:
         typer.echo("\ninstalled plug-ins (entry points, group mira.planners):")
-    for name, spec in plugins.items():
-        if isinstance(spec, InputError):
-            typer.echo(f"{name:26s} not loadable: {spec}")
+    for pname, pspec in plugins.items():
+        if isinstance(pspec, InputError):
+            typer.echo(f"{pname:26s} not loadable: {pspec}")
         else:
-            typer.echo(f"{name:26s} {spec.description}\n{'':26s} from: {spec.source}")
+            typer.echo(f"{pname:26s} {pspec.describe()}\n{'':26s} from: {pspec.source}")
 
 
 def plan(

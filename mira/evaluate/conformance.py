@@ -25,6 +25,7 @@ from mira.errors import InputError
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import Budget, MapUpdate, MissionResult
 from mira.planners.geometry.collision import greedy_shortcut
+from mira.planners.parameters import declared_parameters
 from mira.planners.registry import PlannerSpec, get_spec, parameter_default, resolve_planner
 from mira.util.vocab import STATUS_OK, STATUSES
 from mira.validate.validator import validate_mission
@@ -139,18 +140,6 @@ def rule_capabilities(sub: Subject) -> None:
              "plan_mission must take `updates` with the default ()")
 
 
-def planner_parameters(planner: Any) -> dict[str, Any]:
-    """The top-level parameters an override can set: MIRA's `cfg` / a planner's `params`
-    fields, or a dataclass planner's own fields."""
-    for holder in ("cfg", "params"):
-        obj = getattr(planner, holder, None)
-        if obj is not None and dataclasses.is_dataclass(obj):
-            return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
-    if dataclasses.is_dataclass(planner):
-        return {f.name: getattr(planner, f.name) for f in dataclasses.fields(planner)}
-    return {}
-
-
 def rule_profiles(sub: Subject) -> None:
     """The profile builds a planner that knows its profile name."""
     planner = sub.planner()
@@ -159,17 +148,18 @@ def rule_profiles(sub: Subject) -> None:
 
 
 def rule_parameters(sub: Subject) -> None:
-    """Every parameter reads back its value, an override with that value builds, and an unknown
-    name is refused naming it."""
+    """Every declared parameter (mira.planners.parameters) reads back its value and an
+    override with that value builds; an unknown name and an out-of-range value are refused,
+    naming the parameters and the range."""
     planner = sub.planner()
-    params = planner_parameters(planner)
+    params = declared_parameters(planner)
     if not params:
         raise RuleSkipped("declares no parameters")
-    for key, value in params.items():
+    for key, p in params.items():
         try:
-            _require(parameter_default(planner, key, sub.spec.name) == value,
+            _require(parameter_default(planner, key, sub.spec.name) == p.default,
                      f"parameter {key!r} does not read back its value")
-            sub.planner({key: value})
+            sub.planner({key: list(p.default) if isinstance(p.default, tuple) else p.default})
         except InputError as exc:
             raise RuleFailed(f"parameter {key!r}: {exc}") from None
     try:
@@ -178,6 +168,15 @@ def rule_parameters(sub: Subject) -> None:
         _require("no_such_parameter" in str(exc), f"an unknown override's error: {exc}")
     else:
         raise RuleFailed("an unknown override 'no_such_parameter' was accepted")
+    bounded = [p for p in params.values() if p.high is not None and p.kind in ("int", "float")]
+    if bounded:
+        p = bounded[0]
+        try:
+            sub.planner({p.name: p.high * 2 + 1})
+        except InputError as exc:
+            _require(p.range_text() in str(exc), f"an out-of-range override's error: {exc}")
+        else:
+            raise RuleFailed(f"{p.name} = {p.high * 2 + 1} accepted outside {p.range_text()}")
 
 
 def rule_determinism(sub: Subject) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
@@ -26,6 +27,10 @@ _KEY = np.int64(1) << 32
 @dataclass(frozen=True)
 class HGPRMParams:
     """HG-PRM settings (spec section 13 defaults; the [DC] values of the 2D adaptation)."""
+
+    RANGES: ClassVar[dict] = {"n_hg": (1, 2**31 - 1), "layers": (0.0, 1.0), "k_b": (1, 4096),
+        "k_min": (1, 4096), "k_max": (1, 4096), "r_hg": (0, 1000)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
 
     n_hg: int = 300
     """Layered samples per query (besides s and t)."""

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
@@ -50,6 +51,10 @@ _MODE_ESCAPE = 1
 @dataclass(frozen=True)
 class IAPFParams:
     """The IAPF profile (comparators.md section 13 defaults; lengths in cells)."""
+
+    RANGES: ClassVar[dict] = {"alpha_min": (1e-6, 1e6), "alpha_max": (1e-6, 1e6),
+        "window": (1, 2**31 - 1), "max_steps": (1, 2**31 - 1)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
 
     k_a: float = 1.0
     """Attractive gain."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -27,6 +27,10 @@ from mira.planners.legwise import Mission
 @dataclass(frozen=True)
 class LEHGPRMParams:
     """LE-HG-PRM settings (spec section 13 defaults); `hg` drives connection, search, retry."""
+
+    RANGES: ClassVar[dict] = {"n_le": (1, 2**31 - 1), "struct_frac": (0.0, 1.0),
+        "struct_k": (1, 4096)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
 
     n_le: int = 300
     """Nodes per query: s, t, structure nodes and HG-PRM layered samples."""

@@ -28,8 +28,9 @@ from mira.planners.base import (
 )
 from mira.planners.geometry.collision import polyline_length
 from mira.planners.geometry.shortcut import shortcut_path
-from mira.planners.graph.roadmap import NEIGHBOURS_CANDIDATES, Roadmap, RoadmapView
+from mira.planners.graph.roadmap import NEIGHBOUR_RULES, NEIGHBOURS_CANDIDATES, Roadmap, RoadmapView
 from mira.planners.legwise import LegwisePlanner, Mission
+from mira.planners.parameters import Choices
 from mira.planners.prepared import grid_pool, prepared
 
 DEV_NODES = 420
@@ -108,6 +109,10 @@ def run_leg_query(grid: OccupancyGrid, rm: Roadmap, s: int, t: int, times: TimeB
 @dataclass
 class PRMPlanner(LegwisePlanner):
     """Uniform PRM with a fixed k (`k=None`: PRM*'s k from the roadmap size)."""
+
+    RANGES: ClassVar[dict] = {"k": (1, 4096), "n_nodes": (1, 2**31 - 1),
+        "neighbours": Choices(NEIGHBOUR_RULES)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
 
     honours_ceiling: ClassVar[bool] = True
     accepts_updates: ClassVar[bool] = False

@@ -22,6 +22,7 @@ from mira.planners.iapf import IAPFPlanner
 from mira.planners.le_hg_prm import LE_HG_PRM_PROFILES, LEHGPRMPlanner
 from mira.planners.mira_prm.config import VARIANTS
 from mira.planners.mira_prm.planner import MiraPRMPlanner
+from mira.planners.parameters import checked_override, declared_parameters, parameter_holder
 from mira.planners.plugins import (
     KIND_COMMAND,
     KIND_ENTRY,
@@ -59,6 +60,17 @@ class PlannerSpec:
     """A plug-in's identity (None for a built-in planner)."""
     source: str = "built-in"
     """Where the planner comes from (`mira algorithms`)."""
+
+    def describe(self) -> str:
+        """The one-line description, its `{parameter}` fields filled from the default
+        profile's declared parameters (so a default is stated in one place)."""
+        if "{" not in self.description:
+            return self.description
+        params = declared_parameters(self.profiles[self.profile]())
+        try:
+            return self.description.format_map({k: p.default for k, p in params.items()})
+        except (KeyError, ValueError, IndexError):  # a plug-in's text with its own braces
+            return self.description
 
     @property
     def profile(self) -> str:
@@ -106,37 +118,17 @@ class PlannerSpec:
         return planner
 
 
-def _parameter_holder(planner: Planner) -> str | None:
-    """The dataclass attribute holding the planner's parameters (MIRA's `cfg`, a tree/field
-    planner's `params`), or None when they are a dataclass planner's own fields."""
-    for attr in ("cfg", "params"):
-        if hasattr(planner, attr) and dataclasses.is_dataclass(getattr(planner, attr)):
-            return attr
-    return None
-
-
 def parameter_default(planner: Planner, key: str, algorithm: str) -> object:
     """The current value of parameter `key` on `planner` (the one an override replaces).
 
-    Dotted keys reach nested configs ("priors.eps"); InputError naming the key (and the
-    unknown name in it) when the planner has no such parameter.
+    Dotted keys reach nested configs ("priors.eps"); InputError naming the planner's
+    parameters when it has no such one (`mira.planners.parameters`).
     """
-    where = f"algorithm '{algorithm}' override '{key}'"
-    path = key.split(".")
-    holder = _parameter_holder(planner)
-    if holder is None:
-        fields = {f.name for f in dataclasses.fields(planner)} if dataclasses.is_dataclass(
-            planner) else set()
-        if len(path) != 1 or key not in fields:  # declared capabilities are not parameters
-            raise InputError(f"{where}: unknown parameter '{key}'")
-        return getattr(planner, key)
-    obj = getattr(planner, holder)
-    for name in path:
-        if not dataclasses.is_dataclass(obj) or name not in {f.name for f in
-                                                              dataclasses.fields(obj)}:
-            raise InputError(f"{where}: unknown parameter '{name}'")
-        obj = getattr(obj, name)
-    return obj
+    params = declared_parameters(planner)
+    if key not in params:
+        raise InputError(f"algorithm '{algorithm}' override '{key}': unknown parameter "
+                         f"'{key}' (its parameters: {', '.join(params) or 'none'})")
+    return params[key].default
 
 
 def _replace_path(obj: object, path: list[str], value: object) -> object:
@@ -151,10 +143,11 @@ def _replace_path(obj: object, path: list[str], value: object) -> object:
 
 def apply_overrides(planner: Planner, overrides: dict, algorithm: str) -> None:
     """Set parameters on a fresh planner: MIRA's `cfg`, a tree/field planner's `params`, or a
-    dataclass planner's own fields (PRM's `n_nodes`, `k`). Dotted keys reach nested configs."""
+    dataclass planner's own fields (PRM's `n_nodes`, `k`). Dotted keys reach nested configs;
+    each value is checked against the declared parameter (`parameters.checked_override`)."""
     for key, value in sorted(overrides.items()):
-        parameter_default(planner, key, algorithm)  # InputError for an unknown parameter
-        holder = _parameter_holder(planner)
+        value = checked_override(planner, key, value, algorithm)
+        holder, _ = parameter_holder(planner)
         if holder is None:
             setattr(planner, key, value)
         else:
@@ -183,11 +176,11 @@ _SPECS: list[PlannerSpec] = [
     PlannerSpec("astar", "Grid A*, 8-connected, octile heuristic, no corner cutting (the "
                 "reference; profile grid: the grid path without the shortcut).",
                 {DEFAULT_PROFILE: AStarPlanner, "grid": lambda: AStarPlanner(shortcut=False)}),
-    PlannerSpec("prm", "PRM: uniform samples, k = 10 nearest, one persistent roadmap per "
+    PlannerSpec("prm", "PRM: uniform samples, k = {k} nearest, one persistent roadmap per "
                 "mission.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm")}),
     PlannerSpec("prm-star", "PRM*: uniform samples, k = ceil(e (1 + 1/2) ln n) nearest, "
                 "persistent.", {DEFAULT_PROFILE: lambda: PRMPlanner(name="prm-star", k=None)}),
-    PlannerSpec("prm-rebuild", "PRM-Rebuild: a fresh uniform k = 10 PRM for every leg (no "
+    PlannerSpec("prm-rebuild", "PRM-Rebuild: a fresh uniform k = {k} PRM for every leg (no "
                 "reuse).", {DEFAULT_PROFILE: PRMRebuildPlanner}),
     PlannerSpec("hg-prm", "HG-PRM: per-query heuristic-guided sampling layers, dynamic k and "
                 "dynamic-weight A* (2D adaptation; ceiling-exempt).",
@@ -196,10 +189,10 @@ _SPECS: list[PlannerSpec] = [
                 "edges, rebuilt per query (2D adaptation; ceiling-exempt).",
                 {name: (lambda n=name: LEHGPRMPlanner.for_profile(n))
                  for name in LE_HG_PRM_PROFILES}),
-    PlannerSpec("rrt", "RRT: a goal-biased tree per leg (eta 6, p_goal 0.10, <= 5000 "
-                "iterations).", {DEFAULT_PROFILE: RRTPlanner}),
+    PlannerSpec("rrt", "RRT: a goal-biased tree per leg (eta {eta:g}, p_goal {p_goal:.2f}, <= "
+                "{max_iter} iterations).", {DEFAULT_PROFILE: RRTPlanner}),
     PlannerSpec("rrt-star", "RRT*: parent choice and rewiring in a shrinking radius, anytime "
-                "(8000 iterations per leg).",
+                "({n_iter} iterations per leg).",
                 {DEFAULT_PROFILE: RRTStarPlanner,
                  "n2000": lambda: RRTStarPlanner(RRTStarParams(n_iter=2000))}),
     PlannerSpec("mmd-rrt", "MMD-RRT: multi-mode sampling with obstacle-density-adaptive steps "

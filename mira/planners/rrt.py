@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from scipy import ndimage
@@ -53,6 +54,9 @@ CHUNK = 250
 class RRTParams:
     """RRT defaults (spec section 8)."""
 
+    RANGES: ClassVar[dict] = {"eta": (1e-6, 1e6), "p_goal": (0.0, 1.0), "max_iter": (1, 2**31 - 1)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
+
     eta: float = 6.0
     p_goal: float = 0.10
     max_iter: int = 5000
@@ -67,6 +71,9 @@ class RRTStarParams:
     far from the paper's near-optimal 1.0015; 8000 gave 0.996. The "n2000" profile keeps 2000.
     """
 
+    RANGES: ClassVar[dict] = {"eta": (1e-6, 1e6), "p_goal": (0.0, 1.0), "n_iter": (1, 2**31 - 1)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
+
     eta: float = 6.0
     p_goal: float = 0.05
     gamma_factor: float = 1.1
@@ -80,6 +87,11 @@ class RRTStarParams:
 @dataclass(frozen=True)
 class MMDRRTParams:
     """MMD-RRT defaults (spec section 10, a 2D adaptation); uniform mode p = 1 - goal - ellipse."""
+
+    RANGES: ClassVar[dict] = {"p_goal": (0.0, 1.0), "p_ellipse": (0.0, 1.0),
+        "eta_min": (1e-6, 1e6), "eta_max": (1e-6, 1e6), "growth_every": (1, 2**31 - 1),
+        "density_window": (1, 1001), "max_iter": (1, 2**31 - 1)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
 
     p_goal: float = 0.15
     p_ellipse: float = 0.35

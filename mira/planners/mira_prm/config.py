@@ -8,15 +8,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
+from mira.planners.graph.roadmap import NEIGHBOUR_RULES
 from mira.planners.mira_prm.diagnose import DiagnoseConfig
 from mira.planners.mira_prm.priors import PriorConfig
 from mira.planners.mira_prm.refine import RefineConfig
+from mira.planners.parameters import Choices
 
 
 @dataclass(frozen=True)
 class MiraConfig:
     """Every knob of MIRA-PRM and its variants."""
+
+    RANGES: ClassVar[dict] = {"k0": (1, 4096), "neighbours": Choices(NEIGHBOUR_RULES),
+        "n0_fraction": (1, 1000), "n0_dev": (1, 2**31 - 1), "r_max": (0, 1000),
+        "b_seg": (0, 1000), "tau0": (0.0, 1.0), "dtau": (0.0, 1.0), "k_cool": (0, 1000),
+        "coarse_factor": (1, 4096), "guide_ratio": (0.01, 1e6), "guide_spacing": (0.01, 100.0),
+        "anytime_window": (1, 2**31 - 1)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
 
     priors: PriorConfig = field(default_factory=PriorConfig)
     adaptive_k: bool = True

@@ -7,6 +7,7 @@ and pass in node positions, guide samples and the query result.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -16,6 +17,11 @@ from mira.planners.graph.kernels import polyline_distance, support_stats
 @dataclass(frozen=True)
 class DiagnoseConfig:
     """Constants of the diagnosis (spec 7.3 / 7.5 / section 10 defaults)."""
+
+    RANGES: ClassVar[dict] = {"score_weights": (0.0, 1.0), "eta_L": (0.0, 1.0),
+        "eta_S": (0.0, 1.0), "support_norm": (1e-6, 1e12), "dt_cap": (1e-6, 1e12),
+        "dev_cap": (1e-6, 1e12), "sl_cap": (1e-6, 1e12)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
 
     rho_s: float = 1.0  # a sample is unsupported when delta_u > rho_s
     zeta: float = 1.0  # severe iff support_excess >= zeta

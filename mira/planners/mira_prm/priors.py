@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from scipy import ndimage
@@ -27,6 +28,9 @@ SQRT2 = math.sqrt(2.0)
 @dataclass(frozen=True)
 class PriorConfig:
     """Which priors are on, the mixture constants and the field constants (spec defaults)."""
+
+    RANGES: ClassVar[dict] = {"eps": (0.0, 1.0), "weights": (0.0, 1.0), "lam": (0.0, 1.0)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
 
     geometry: bool = True
     mission_flow: bool = True

@@ -9,6 +9,7 @@ max-clearance free cell of its 3x3 neighbourhood; duplicates and existing nodes 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -29,6 +30,9 @@ KINDS = ("bridge", "sparse", "separated", "distributed")  # placement.py kind co
 @dataclass(frozen=True)
 class RefineConfig:
     """Constants of the refinement (spec 7.4 / section 10 defaults); distances are in units of h."""
+
+    RANGES: ClassVar[dict] = {"b_batch": (1, 10_000), "uf_trigger": (0.0, 1.0)}
+    """Declared ranges (mira.planners.parameters; unlisted fields: their type's range)."""
 
     b_batch: int = 8  # max cells per batch
     uf_trigger: float = 0.15  # support gap iff Uf >= uf_trigger or severe
