@@ -50,10 +50,15 @@ browser: install
 test: install-test
 	$(BIN)/python -m pytest -rs
 
+# The main job: Exp.9 run, validated and analysed (the headline tables; every table, note and
+# figure in results/exp9/, all of it in results/exp9/report.html), each step timed.
 run: install
-	$(BIN)/mira run exp9
-	$(BIN)/mira validate exp9
-	$(BIN)/mira analyze exp9
+	@t0=$$(date +%s.%N); $(BIN)/mira run exp9 && t1=$$(date +%s.%N) && \
+	$(BIN)/mira validate exp9 && t2=$$(date +%s.%N) && \
+	$(BIN)/mira analyze exp9 --brief && t3=$$(date +%s.%N) && \
+	awk -v a=$$t0 -v b=$$t1 -v c=$$t2 -v d=$$t3 'BEGIN { printf \
+	  "make run: mira run %.0f s (the first one compiles the kernels), validate %.0f s, analyze %.0f s; %.0f s after the install\n", \
+	  b - a, c - b, d - c, d - a }'
 
 paper: install
 	$(BIN)/mira paper

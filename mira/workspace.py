@@ -164,9 +164,11 @@ class ReportedAnalysis:
             raise AttributeError(name)
         return getattr(self.result, name)
 
-    def text(self) -> str:
-        """The tables, the figure paths and the report path."""
-        return self.result.text() + f"report: {self.report}\n"
+    def text(self, brief: bool = False) -> str:
+        """The tables (only the headline ones, without notes, when `brief`), the figure paths
+        and the report path."""
+        body = self.result.brief_text() if brief else self.result.text()
+        return body + f"report: {self.report}\n"
 
 
 def manifest_hash(directory: Path) -> str:

@@ -66,6 +66,10 @@ def get_analysis(name: str) -> Analysis:
                          f"{ANALYSIS_GROUP} does not load: {exc}") from None
 
 
+BRIEF_TABLES = 2
+"""Tables `mira analyze --brief` prints (the headline ones: Exp.9's Tables 3 and 4)."""
+
+
 @dataclass(frozen=True)
 class AnalysisResult:
     """What an analysis produced: its tables, the files written and the record counts."""
@@ -88,6 +92,16 @@ class AnalysisResult:
         """All tables as terminal text, then the figure paths."""
         parts = [to_text(t) for t in self.tables]
         parts.append("figures:\n" + "".join(f"  {p}\n" for p in self.figures))
+        return "\n".join(parts)
+
+    def brief_text(self, headline: int = BRIEF_TABLES) -> str:
+        """The first `headline` tables (each analysis lists its headline first) without their
+        notes, then one line saying where every table, note and figure was written."""
+        parts = [to_text(dataclasses.replace(t, notes=())) for t in self.tables[:headline]]
+        rest = len(self.tables) - min(headline, len(self.tables))
+        parts.append(f"{len(self.tables)} tables with their notes ({rest} more than shown) in "
+                     f"{self.out_dir / 'tables'}; {len(self.figures)} figures in "
+                     f"{self.out_dir / 'figures'}\n")
         return "\n".join(parts)
 
 

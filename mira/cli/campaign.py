@@ -142,6 +142,9 @@ def analyze_cmd(
     experiments_dir: ExperimentsDirOpt = Path("experiments"),
     manifests_dir: ManifestsDirOpt = Path("manifests"),
     results_dir: ResultsDirOpt = Path("results"),
+    brief: Annotated[bool, typer.Option(
+        "--brief", help="Print only the headline tables, without notes (every table, note "
+        "and figure is still written).")] = False,
 ) -> None:
     """Tables and figures of an experiment's records (results/EXP/tables, figures)."""
     from mira.workspace import analyze_experiment
@@ -149,7 +152,7 @@ def analyze_cmd(
     result = analyze_experiment(experiment, experiments_dir, manifests_dir, results_dir,
                                 resamples=resamples, seed=seed,
                                 allow_incomplete=allow_incomplete)
-    typer.echo(result.text())
+    typer.echo(result.text(brief=brief))
 
 
 def repair_cmd(experiment: ExpArg, results_dir: ResultsDirOpt = Path("results"),
