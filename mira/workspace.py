@@ -21,10 +21,7 @@ from mira.campaign.manifest import (
     freeze,
     load_manifest,
 )
-
-EXPERIMENTS_DIR = Path("experiments")
-MANIFESTS_DIR = Path("manifests")
-RESULTS_DIR = Path("results")
+from mira.util.folders import EXPERIMENTS_DIR, MANIFESTS_DIR, RESULTS_DIR
 
 
 def manifest_dir(experiment: str, manifests_dir: Path = MANIFESTS_DIR) -> Path:

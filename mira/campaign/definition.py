@@ -43,9 +43,10 @@ from mira.campaign.spec import (
 from mira.errors import InputError
 from mira.grid.families import generate_map, get_family, make_params
 from mira.grid.missions import PATTERNS
+from mira.util.folders import EXPERIMENTS_DIR
 from mira.util.numbers import is_int
 
-DEFAULT_DIR = Path("experiments")
+DEFAULT_DIR = EXPERIMENTS_DIR
 DEFAULT_SIZE = (96, 128)
 
 _TOP_KEYS = ("title", "factor", "notes", "runtime", "limits", "analysis", "protocol", "maps",

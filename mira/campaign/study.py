@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mira.errors import InputError
+from mira.util.folders import EXPERIMENTS_DIR, MANIFESTS_DIR
 
 SHARE = Path("share") / "mira"
 """Where the data files install, relative to the installation prefix."""
@@ -187,12 +188,12 @@ def _sources(source: Path) -> list[Path]:
     """Every file to copy, relative to `source`: experiments/*.yaml and README.md,
     manifests/README.md, every manifest folder's files and the example plug-ins
     (examples/*.py, which experiments/plugins.yaml names)."""
-    out = [Path("experiments") / p.name for p in sorted((source / "experiments").glob("*.yaml"))]
+    out = [EXPERIMENTS_DIR / p.name for p in sorted((source / "experiments").glob("*.yaml"))]
     out += [Path("examples") / p.name for p in sorted((source / "examples").glob("*.py"))]
-    out.append(Path("experiments") / "README.md")
-    out.append(Path("manifests") / "README.md")
+    out.append(EXPERIMENTS_DIR / "README.md")
+    out.append(MANIFESTS_DIR / "README.md")
     for folder in sorted(p for p in (source / "manifests").iterdir() if p.is_dir()):
-        out += [Path("manifests") / folder.name / f.name
+        out += [MANIFESTS_DIR / folder.name / f.name
                 for f in sorted(folder.iterdir()) if f.is_file()]
     return out
 
@@ -223,7 +224,7 @@ def init_study(root: Path, *, force: bool = False, has_report: bool = False,
 
     for rel in _sources(src):
         put(rel, lambda tmp, rel=rel: shutil.copyfile(src / rel, tmp))
-    put(Path("experiments") / TEMPLATE_NAME, lambda tmp: tmp.write_text(TEMPLATE))
+    put(EXPERIMENTS_DIR / TEMPLATE_NAME, lambda tmp: tmp.write_text(TEMPLATE))
     put(Path("README.md"), lambda tmp: tmp.write_text(readme_text(has_report)))
     (root / "maps").mkdir(exist_ok=True)
     return out

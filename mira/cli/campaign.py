@@ -18,9 +18,10 @@ from mira.cli.common import (
     number_option,
 )
 from mira.errors import InputError
+from mira.util.folders import EXPERIMENTS_DIR, MANIFESTS_DIR, RESULTS_DIR
 
 
-def list_cmd(experiments_dir: ExperimentsDirOpt = Path("experiments")) -> None:
+def list_cmd(experiments_dir: ExperimentsDirOpt = EXPERIMENTS_DIR) -> None:
     """List the experiment definitions: run keys, records and the measured run time."""
     from mira.campaign.expand import list_experiments
 
@@ -35,8 +36,8 @@ def list_cmd(experiments_dir: ExperimentsDirOpt = Path("experiments")) -> None:
                    f"{r.title}")
 
 
-def freeze_cmd(experiment: ExpArg, experiments_dir: ExperimentsDirOpt = Path("experiments"),
-               manifests_dir: ManifestsDirOpt = Path("manifests")) -> None:
+def freeze_cmd(experiment: ExpArg, experiments_dir: ExperimentsDirOpt = EXPERIMENTS_DIR,
+               manifests_dir: ManifestsDirOpt = MANIFESTS_DIR) -> None:
     """Freeze an experiment: build its maps and missions and write a hashed manifest."""
     from mira.campaign.manifest import load_manifest
     from mira.workspace import freeze_experiment
@@ -53,9 +54,9 @@ def validate_cmd(
         "--deep", help="Also rebuild every map and mission from its spec and compare the "
                        "content, re-validate every record's waypoints (not only the ok ones) "
                        "and recompute every A* reference length.")] = False,
-    experiments_dir: ExperimentsDirOpt = Path("experiments"),
-    manifests_dir: ManifestsDirOpt = Path("manifests"),
-    results_dir: ResultsDirOpt = Path("results"),
+    experiments_dir: ExperimentsDirOpt = EXPERIMENTS_DIR,
+    manifests_dir: ManifestsDirOpt = MANIFESTS_DIR,
+    results_dir: ResultsDirOpt = RESULTS_DIR,
 ) -> None:
     """Check a frozen manifest (and its results, if any). Exit 0 clean, 1 problems found."""
     from mira.workspace import validate_experiment
@@ -96,9 +97,9 @@ def run_cmd(
              "tracemalloc pass); growth, not a per-run peak (memory the worker reuses is not "
              "counted). held_bytes and the machine load are recorded either way.")
     ] = True,
-    experiments_dir: ExperimentsDirOpt = Path("experiments"),
-    manifests_dir: ManifestsDirOpt = Path("manifests"),
-    results_dir: ResultsDirOpt = Path("results"),
+    experiments_dir: ExperimentsDirOpt = EXPERIMENTS_DIR,
+    manifests_dir: ManifestsDirOpt = MANIFESTS_DIR,
+    results_dir: ResultsDirOpt = RESULTS_DIR,
 ) -> None:
     """Run an experiment's keys in parallel (resumes: recorded keys are skipped).
 
@@ -139,9 +140,9 @@ def analyze_cmd(
     resamples: ResamplesOpt = None,
     seed: SeedOpt = 0,
     allow_incomplete: AllowIncompleteOpt = False,
-    experiments_dir: ExperimentsDirOpt = Path("experiments"),
-    manifests_dir: ManifestsDirOpt = Path("manifests"),
-    results_dir: ResultsDirOpt = Path("results"),
+    experiments_dir: ExperimentsDirOpt = EXPERIMENTS_DIR,
+    manifests_dir: ManifestsDirOpt = MANIFESTS_DIR,
+    results_dir: ResultsDirOpt = RESULTS_DIR,
     brief: Annotated[bool, typer.Option(
         "--brief", help="Print only the headline tables, without notes (every table, note "
         "and figure is still written).")] = False,
@@ -155,8 +156,8 @@ def analyze_cmd(
     typer.echo(result.text(brief=brief))
 
 
-def repair_cmd(experiment: ExpArg, results_dir: ResultsDirOpt = Path("results"),
-               manifests_dir: ManifestsDirOpt = Path("manifests")) -> None:
+def repair_cmd(experiment: ExpArg, results_dir: ResultsDirOpt = RESULTS_DIR,
+               manifests_dir: ManifestsDirOpt = MANIFESTS_DIR) -> None:
     """Move unreadable or foreign record part files into results/EXP/quarantine/, and records
     of run keys the frozen manifest no longer has (e.g. a plug-in's previous version) into
     results/EXP/superseded/ (kept, never deleted; readable parts untouched), so `mira run EXP`
@@ -174,7 +175,7 @@ def repair_cmd(experiment: ExpArg, results_dir: ResultsDirOpt = Path("results"),
                    "readable")
         return
     if rep.moved:
-        opt = "" if results_dir == Path("results") else f" --results-dir {results_dir}"
+        opt = "" if results_dir == RESULTS_DIR else f" --results-dir {results_dir}"
         typer.echo(f"moved {len(rep.moved)} part file(s) to {rep.quarantine_dir}/ (kept, "
                    f"nothing deleted); {rep.kept} readable part file(s) untouched; `mira run "
                    f"{Path(experiment).stem}{opt}` reruns their keys")

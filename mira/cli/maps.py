@@ -19,6 +19,7 @@ from mira.cli.common import (
     print_json,
     require_suffix,
 )
+from mira.util.folders import EXPERIMENTS_DIR, MANIFESTS_DIR
 
 
 def maps_families() -> None:
@@ -127,8 +128,8 @@ def maps_export(
     experiment: ExpArg,
     out: Annotated[Path, typer.Option("--out", "-o", help="Output folder.",
                                       show_default=False)],
-    experiments_dir: ExperimentsDirOpt = Path("experiments"),
-    manifests_dir: ManifestsDirOpt = Path("manifests"),
+    experiments_dir: ExperimentsDirOpt = EXPERIMENTS_DIR,
+    manifests_dir: ManifestsDirOpt = MANIFESTS_DIR,
 ) -> None:
     """Write every map of an experiment's manifest as a Moving AI .map file."""
     from mira.campaign.manifest import export_maps

@@ -9,6 +9,7 @@ import typer
 
 from mira.cli.common import ExpArg, ExperimentsDirOpt, ManifestsDirOpt, ResultsDirOpt
 from mira.errors import InputError
+from mira.util.folders import EXPERIMENTS_DIR, MANIFESTS_DIR, RESULTS_DIR
 
 FORMATS = ("ompl",)
 """The export formats: `ompl`, OMPL benchmark logs (Planner Arena, docs/planner-arena.md)."""
@@ -22,9 +23,9 @@ def export_cmd(
         show_default=False)],
     out: Annotated[Path | None, typer.Option(
         help="Output folder (default: results/EXP/ompl).", show_default=False)] = None,
-    experiments_dir: ExperimentsDirOpt = Path("experiments"),
-    manifests_dir: ManifestsDirOpt = Path("manifests"),
-    results_dir: ResultsDirOpt = Path("results"),
+    experiments_dir: ExperimentsDirOpt = EXPERIMENTS_DIR,
+    manifests_dir: ManifestsDirOpt = MANIFESTS_DIR,
+    results_dir: ResultsDirOpt = RESULTS_DIR,
 ) -> None:
     """Export an experiment's records (all that are recorded) in another tool's format."""
     if fmt not in FORMATS:

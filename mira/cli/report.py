@@ -18,6 +18,7 @@ from mira.cli.common import (
     SeedOpt,
 )
 from mira.errors import InputError
+from mira.util.folders import EXPERIMENTS_DIR, MANIFESTS_DIR, RESULTS_DIR
 
 
 def report_cmd(
@@ -28,9 +29,9 @@ def report_cmd(
     resamples: ResamplesOpt = None,
     seed: SeedOpt = 0,
     allow_incomplete: AllowIncompleteOpt = False,
-    experiments_dir: ExperimentsDirOpt = Path("experiments"),
-    manifests_dir: ManifestsDirOpt = Path("manifests"),
-    results_dir: ResultsDirOpt = Path("results"),
+    experiments_dir: ExperimentsDirOpt = EXPERIMENTS_DIR,
+    manifests_dir: ManifestsDirOpt = MANIFESTS_DIR,
+    results_dir: ResultsDirOpt = RESULTS_DIR,
 ) -> None:
     """Analyse EXP (as `mira analyze`) and write one self-contained HTML report: title, record
     counts, validation state, every table and figure, paper vs ours, and provenance."""
@@ -54,9 +55,9 @@ def paper_cmd(
     memory: Annotated[bool, typer.Option(
         "--memory/--no-memory", help="Record each run's planning memory (RSS growth).")
     ] = True,
-    experiments_dir: ExperimentsDirOpt = Path("experiments"),
-    manifests_dir: ManifestsDirOpt = Path("manifests"),
-    results_dir: ResultsDirOpt = Path("results"),
+    experiments_dir: ExperimentsDirOpt = EXPERIMENTS_DIR,
+    manifests_dir: ManifestsDirOpt = MANIFESTS_DIR,
+    results_dir: ResultsDirOpt = RESULTS_DIR,
 ) -> None:
     """Run, validate, analyse and report every campaign of the paper (resuming what is
     recorded), then write results/index.html linking the nine reports."""
