@@ -2,11 +2,13 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
-from mira.planners.prm import prm_star_k
+from mira.planners.prm import prm_star_k, unique_poses
 
 
 @pytest.fixture(scope="module")
@@ -77,3 +79,12 @@ def test_accepted_neighbour_override_reaches_every_roadmap_planner(rooms, alg):
     assert acc.result.counters.nodes_resident_max <= 60
     if alg != "prm-rebuild" and alg != "mira-prm":  # same nodes, so a superset of edges
         assert acc.result.counters.edges >= cand.result.counters.edges
+
+
+@settings(max_examples=60)
+@given(st.lists(st.tuples(st.integers(0, 5), st.integers(0, 5)), min_size=1, max_size=30))
+def test_unique_poses_keeps_first_visits_in_order(cells):
+    """The reserved nodes: each distinct pose once, in first-visit order (numpy's definition)."""
+    poses = np.array(cells, dtype=np.int64)
+    _, first = np.unique(poses, axis=0, return_index=True)
+    assert np.array_equal(unique_poses(poses), poses[np.sort(first)])

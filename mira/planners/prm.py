@@ -45,8 +45,9 @@ def prm_star_k(n: int, dim: int = 2) -> int:
 def unique_poses(poses: np.ndarray) -> np.ndarray:
     """Distinct poses in first-visit order (the reserved roadmap nodes)."""
     poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-    _, first = np.unique(poses, axis=0, return_index=True)
-    return poses[np.sort(first)]
+    first: dict[tuple[int, int], int] = {}
+    keep = [first.setdefault(rc, i) == i for i, rc in enumerate(map(tuple, poses.tolist()))]
+    return poses if all(keep) else poses[np.array(keep, dtype=bool)]
 
 
 FREE_INDEX = "free-index"

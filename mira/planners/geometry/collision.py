@@ -168,17 +168,31 @@ def greedy_shortcut(free: np.ndarray, path: np.ndarray) -> tuple[np.ndarray, int
 
 def dedupe_consecutive(path: np.ndarray) -> np.ndarray:
     """Drop consecutive duplicate waypoints (a planner may emit them; the shortcut expects none)."""
-    path = np.asarray(path, dtype=np.int64).reshape(-1, 2)
-    if len(path) <= 1:
-        return path
-    keep = np.ones(len(path), dtype=bool)
-    keep[1:] = np.any(path[1:] != path[:-1], axis=1)
+    path = np.ascontiguousarray(np.asarray(path, dtype=np.int64).reshape(-1, 2))
+    return _dedupe(path) if len(path) > 1 else path
+
+
+@njit(cache=True, nogil=True)
+def _dedupe(path: np.ndarray) -> np.ndarray:
+    keep = np.ones(path.shape[0], dtype=np.bool_)
+    for i in range(1, path.shape[0]):
+        keep[i] = path[i, 0] != path[i - 1, 0] or path[i, 1] != path[i - 1, 1]
     return path[keep]
 
 
 def polyline_length(path: np.ndarray) -> float:
     """Euclidean length of a waypoint polyline, in cells."""
-    path = np.asarray(path, dtype=np.float64).reshape(-1, 2)
-    if len(path) < 2:
-        return 0.0
-    return float(np.sqrt((np.diff(path, axis=0) ** 2).sum(axis=1)).sum())
+    path = np.ascontiguousarray(np.asarray(path, dtype=np.float64).reshape(-1, 2))
+    return float(_segments(path).sum()) if len(path) >= 2 else 0.0  # numpy's pairwise sum
+
+
+@njit(cache=True, nogil=True)
+def _segments(path: np.ndarray) -> np.ndarray:
+    """Each segment's length sqrt(dr^2 + dc^2)."""
+    n = path.shape[0] - 1
+    seg = np.empty(n)
+    for i in range(n):
+        dr = path[i + 1, 0] - path[i, 0]
+        dc = path[i + 1, 1] - path[i, 1]
+        seg[i] = np.sqrt(dr * dr + dc * dc)
+    return seg
