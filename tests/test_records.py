@@ -23,10 +23,17 @@ from mira.records.build import (
 )
 from mira.records.io import part_files, read_frame, read_records, write_part
 from mira.records.schema import (
+    CPU_COUNT,
+    CPU_WAIT,
     FIELDS,
+    HELD_BYTES,
     LEG_NOT_PLANNED,
+    LOAD_AVG,
+    LOAD_FIELDS,
+    MEM_GROWTH,
     PROVENANCE_FIELDS,
     SCHEMA,
+    TIMING_FIELDS,
     RunInfo,
     content_fields,
     records_dir,
@@ -39,7 +46,8 @@ algorithm profile seed node_ceiling overrides status failure_reason validated wa
 par2_s path_length reference_length ref_ratio legs_completed nodes_initial nodes_added
 nodes_resident_max edges collision_checks search_expansions refine_rounds t_priors
 t_sampling t_connection t_queries t_refinement t_post collision_cells out_of_bounds_cells
-invalid_segments goal_mismatches min_clearance peak_mem_mb waypoints leg_success
+invalid_segments goal_mismatches min_clearance mem_growth_mb held_bytes load_1m
+cpu_count cpu_wait_share waypoints leg_success
 leg_length leg_reference_length leg_nodes_added leg_time_s events"""
 INFO = RunInfo(family="rooms", pattern="random", n_targets=3, n_legs=3)
 
@@ -64,8 +72,9 @@ def test_schema_has_the_record_vocabulary() -> None:
 
 
 def test_record_roundtrip(tmp_path: Path, evaluation) -> None:
-    rec = record_from_evaluation(RUN, INFO, evaluation, par_factor=3.0, peak_mem_mb=1.5,
-                                 provenance=_prov())
+    load = {LOAD_AVG: 1.25, CPU_COUNT: 2, CPU_WAIT: 0.125}
+    rec = record_from_evaluation(RUN, INFO, evaluation, par_factor=3.0, mem_growth_mb=1.5,
+                                 held_bytes=4096, load=load, provenance=_prov())
     assert set(rec) == set(FIELDS)
     assert rec["run_key"] == RUN.run_key and rec["validated"]
     assert rec["par2_s"] == rec["wall_time_s"]
@@ -76,15 +85,19 @@ def test_record_roundtrip(tmp_path: Path, evaluation) -> None:
         assert back[k] == rec[k], k
     assert back["started_at"] == rec["started_at"]
     assert back["waypoints"][0][0] == list(evaluation.poses[0])
+    assert (back[MEM_GROWTH], back[HELD_BYTES]) == (1.5, 4096)
+    assert {k: back[k] for k in LOAD_FIELDS} == load
+    assert set(LOAD_FIELDS) | {MEM_GROWTH} <= set(TIMING_FIELDS)  # vary by execution
+    assert HELD_BYTES in content_fields()  # a function of the key
 
 
 def test_par2_uses_the_manifest_factor(evaluation) -> None:
     failed = dict(vars(evaluation))
     failed["deadline_s"] = 1e-9  # the run now misses the deadline
     ev = type(evaluation)(**failed)
-    rec = record_from_evaluation(RUN, INFO, ev, par_factor=3.0, peak_mem_mb=None,
-                                 provenance=_prov())
+    rec = record_from_evaluation(RUN, INFO, ev, par_factor=3.0, provenance=_prov())
     assert not rec["validated"] and rec["par2_s"] == pytest.approx(3e-9)
+    assert all(rec[k] is None for k in (MEM_GROWTH, HELD_BYTES, *LOAD_FIELDS))
 
 
 def test_error_record(tmp_path: Path) -> None:
@@ -153,6 +166,33 @@ def test_read_many_parts_and_old_files(tmp_path: Path) -> None:
     assert list(frame.columns) == ["run_key", "seed"] and len(frame) == 8
     with pytest.raises(ValueError):
         read_records(tmp_path, ["nope"])
+
+
+def test_parts_written_before_the_memory_rename_and_the_load_columns(tmp_path: Path) -> None:
+    """A part from before: `peak_mem_mb` (now mem_growth_mb), no held_bytes, no load columns.
+    It reads under the new names, the new columns null (load unknown); rewriting its rows
+    raw (old names) writes them under the new names."""
+    recs = [error_record(RunSpec("e", "c", "m", "q", "prm", "default", s), INFO, "x",
+                         node_ceiling=None, deadline_s=60.0, par_factor=2.0,
+                         provenance=_prov()) for s in range(3)]
+    for i, r in enumerate(recs):
+        r[MEM_GROWTH] = 0.5 * i
+    write_part(recs, tmp_path / "part-000001.parquet")
+    table = pq.read_table(tmp_path / "part-000001.parquet")
+    old = table.drop_columns([HELD_BYTES, *LOAD_FIELDS]).rename_columns(
+        ["peak_mem_mb" if n == MEM_GROWTH else n for n in table.column_names
+         if n not in (HELD_BYTES, *LOAD_FIELDS)])
+    pq.write_table(old, tmp_path / "part-000001.parquet")
+    back = read_records(tmp_path)
+    assert back.schema.equals(SCHEMA)
+    assert back.column(MEM_GROWTH).to_pylist() == [0.0, 0.5, 1.0]
+    assert all(back.column(k).null_count == 3 for k in (HELD_BYTES, *LOAD_FIELDS))
+    assert read_frame(tmp_path, [MEM_GROWTH])[MEM_GROWTH].tolist() == [0.0, 0.5, 1.0]
+    raw = pq.read_table(tmp_path / "part-000001.parquet").to_pylist()
+    assert "peak_mem_mb" in raw[0]
+    write_part(raw, tmp_path / "part-000002.parquet")
+    assert pq.read_schema(tmp_path / "part-000002.parquet").names == list(FIELDS)
+    assert read_records(tmp_path).column(MEM_GROWTH).to_pylist() == [0.0, 0.5, 1.0] * 2
 
 
 def test_json_columns_and_helpers() -> None:

@@ -1,4 +1,5 @@
-"""Statistics over run records: PAR-2, seed aggregation, unit tables, pairing and effects.
+"""Statistics over run records: PAR-2, seed aggregation, unit tables, pairing and effects, and
+the machine-load check of time comparisons (``load_check``).
 
 Pure functions over pandas frames of run records and numpy arrays (experiments.md sections 4-5);
 the bootstraps and tests over the paired unit values are in ``mira.analysis.inference``.
@@ -21,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from mira.campaign.spec import DEADLINE_S, PAR_FACTOR, par2  # noqa: F401 (S.par2)
+from mira.records.schema import CPU_COUNT, CPU_WAIT, LOAD_AVG
 
 MIRA = "mira-prm"
 """The algorithm name of MIRA-PRM in the records."""
@@ -189,3 +191,145 @@ def relative_effect(x_b: Any, x_mira: Any) -> float:
 def difference_pp(x_mira: Any, x_b: Any) -> float:
     """Difference of mean proportions in percentage points, ``100 (mean MIRA - mean b)``."""
     return float(100 * (np.mean(np.asarray(x_mira, float)) - np.mean(np.asarray(x_b, float))))
+
+
+# ---------------------------------------------------------------------------------------------
+# Machine load behind time comparisons
+# ---------------------------------------------------------------------------------------------
+
+LOAD_WAIT_MAX = 0.05
+"""A time comparison is flagged when the mean CPU wait share (record column
+``cpu_wait_share``: the share of a timed call's wall time spent runnable but waiting for a
+CPU, i.e. while more work than CPUs was runnable) of any of its arms exceeds this. It also
+bounds how far apart the arms' means can be: wall = CPU time / (1 - wait share), so arms
+0.05 apart had their times inflated by about 5% more in one than in the other, enough to
+move a ratio of their mean times by that much. On an idle 2-CPU machine running Exp.9 on 2
+workers the arms' means were 0.014-0.028; under load 0.3-0.7."""
+
+LOAD_PER_CPU_MAX = 1.0
+"""For records without a CPU wait share (a platform without /proc/thread-self/schedstat): a
+time comparison is flagged when one of its records ran with a 1-minute load average
+(``load_1m``) above this many runnable tasks per CPU (``cpu_count``). The load average is
+the weaker figure (it lags by about a minute and counts the campaign's own workers), so it
+is used only where the wait share is missing."""
+
+ARM_KEYS = ("condition", METHOD)
+"""What makes an arm of a comparison: its condition and method (the columns that vary)."""
+
+
+@dataclass(frozen=True)
+class LoadCheck:
+    """The machine load behind a set of records, against the thresholds above."""
+
+    records: int
+    """Records checked."""
+    known: int
+    """Of them, records with a measured CPU wait share or load average (older records have
+    neither: unknown load is never flagged)."""
+    arm_wait: tuple[tuple[str, float], ...] = ()
+    """(arm, mean cpu_wait_share) per arm with a measured share, lowest first."""
+    load_per_cpu: float | None = None
+    """The highest ``load_1m / cpu_count`` among the records (None when unmeasured)."""
+    load_max: float | None = None
+    cpus: int | None = None
+    """``load_1m`` and ``cpu_count`` of the record with the highest load per CPU."""
+
+    @property
+    def wait_spread(self) -> float:
+        """Highest minus lowest mean wait share across the arms (0 with fewer than two)."""
+        return self.arm_wait[-1][1] - self.arm_wait[0][1] if len(self.arm_wait) > 1 else 0.0
+
+    @property
+    def waited(self) -> bool:
+        """Some arm's timed calls waited for a CPU for more than LOAD_WAIT_MAX of their time."""
+        return bool(self.arm_wait) and self.arm_wait[-1][1] > LOAD_WAIT_MAX
+
+    @property
+    def varied(self) -> bool:
+        """The arms' mean wait shares are more than LOAD_WAIT_MAX apart."""
+        return self.wait_spread > LOAD_WAIT_MAX
+
+    @property
+    def overloaded(self) -> bool:
+        """Without wait shares: some record's load average exceeded LOAD_PER_CPU_MAX per CPU."""
+        return (not self.arm_wait and self.load_per_cpu is not None
+                and self.load_per_cpu > LOAD_PER_CPU_MAX)
+
+    @property
+    def flagged(self) -> bool:
+        """True when time comparisons over these records may be distorted by the load."""
+        return self.waited or self.overloaded
+
+    def _waits(self) -> str:
+        (lo_arm, lo), (hi_arm, hi) = self.arm_wait[0], self.arm_wait[-1]
+        if len(self.arm_wait) == 1:
+            return f"mean {CPU_WAIT} {lo:.2f} ({lo_arm})"
+        return f"mean {CPU_WAIT} per arm {lo:.2f} ({lo_arm}) to {hi:.2f} ({hi_arm})"
+
+    def summary(self) -> str:
+        """One line on the load behind the records, flagged or not (the report's provenance)."""
+        if not self.known:
+            return (f"not measured ({self.records} records written before {CPU_WAIT} and "
+                    f"{LOAD_AVG} were recorded): never flagged")
+        parts = [self._waits()] if self.arm_wait else []
+        if self.load_max is not None:
+            parts.append(f"{LOAD_AVG} up to {self.load_max:.2f} on {self.cpus} CPUs")
+        verdict = ("FLAGGED: tables that compare times carry a MACHINE LOAD note" if self.flagged
+                   else "within the threshold")
+        return (f"{'; '.join(parts)} ({self.known} of {self.records} records measured); "
+                f"{verdict} (flag: an arm's mean {CPU_WAIT} above {LOAD_WAIT_MAX:g}; without "
+                f"{CPU_WAIT}, {LOAD_AVG} above {LOAD_PER_CPU_MAX:g} per CPU)")
+
+    def note(self) -> str:
+        """The table note of a flagged check: what was found, what was measured, the
+        threshold."""
+        if self.waited:
+            found = (f"the timed calls waited for a CPU: {self._waits()}, above "
+                     f"{LOAD_WAIT_MAX:g}" + (f", {self.wait_spread:.2f} apart" if self.varied
+                                             else ""))
+        elif self.overloaded:
+            found = (f"{LOAD_AVG} reached {self.load_max:.2f} on {self.cpus} CPUs "
+                     f"({self.load_per_cpu:.2f} per CPU, above {LOAD_PER_CPU_MAX:g}; no "
+                     f"{CPU_WAIT} recorded)")
+        else:
+            found = "no flag"
+        scope = "" if self.known == self.records else (
+            f" (load measured for {self.known} of these {self.records} records)")
+        return (f"MACHINE LOAD: the time comparisons here may be distorted: {found}{scope}. "
+                f"Measured around each timed call: {CPU_WAIT} = the share of its wall time "
+                "the planning thread was runnable but waiting for a CPU (run-queue delay), "
+                f"{LOAD_AVG} = the host's 1-minute load average; an arm is a condition x "
+                "method. Rerun on an idle machine to compare times")
+
+
+def _numbers(df: pd.DataFrame, column: str) -> pd.Series:
+    """A column as floats (NaN where absent, null or not finite)."""
+    if column not in df.columns:
+        return pd.Series(np.nan, index=df.index)
+    x = pd.to_numeric(df[column], errors="coerce").astype(float)
+    return x.where(np.isfinite(x))
+
+
+def load_check(records: pd.DataFrame, arms: Sequence[str] = ARM_KEYS) -> LoadCheck:
+    """The machine load behind ``records``: the mean ``cpu_wait_share`` per arm (the columns
+    of ``arms`` present) and the highest load average per CPU. Records without the load
+    columns (written before they existed) count as unknown and are never flagged."""
+    wait = _numbers(records, CPU_WAIT)
+    load, cpus = _numbers(records, LOAD_AVG), _numbers(records, CPU_COUNT)
+    per_cpu = load / cpus.where(cpus > 0)
+    known = int((wait.notna() | per_cpu.notna()).sum())
+    keys = [k for k in arms if k in records.columns and records[k].nunique(dropna=False) > 1]
+    arm_wait: list[tuple[str, float]] = []
+    if wait.notna().any():
+        if keys:
+            labels = records[keys].astype(str).agg(" / ".join, axis=1)
+            means = wait.groupby(labels).mean().dropna()
+            arm_wait = [(str(k), float(v)) for k, v in means.items()]
+        else:
+            arm_wait = [("all records", float(wait.mean()))]
+    arm_wait.sort(key=lambda kv: (kv[1], kv[0]))
+    if not per_cpu.notna().any():
+        return LoadCheck(len(records), known, tuple(arm_wait))
+    at = int(np.nanargmax(per_cpu.to_numpy()))
+    return LoadCheck(len(records), known, tuple(arm_wait), float(per_cpu.iloc[at]),
+                     float(load.iloc[at]), int(cpus.iloc[at]))

@@ -4,11 +4,18 @@ Every file is written atomically (``mira.util.atomic``). Cells are formatted per
 format spec, e.g. ``".2f"``); NaN and None render as ``n/a``. The CSV keeps the raw values
 (floats to 10 significant digits) and no notes; the Markdown, LaTeX and text forms carry the
 title and the notes (among them the records-used line).
+
+Machine load: the records-used line of a table (``Coverage.note``) carries the load check of
+the records the table used (``stats.load_check``); a table that reports times (``reports_times``)
+and whose check is flagged gets the load note as its last note, in every rendered form and in
+the report. The threshold is ``stats.LOAD_WAIT_MAX`` (``stats.LOAD_PER_CPU_MAX`` for records
+without a CPU wait share).
 """
 
 from __future__ import annotations
 
 import math
+import re
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -17,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mira.analysis.stats import LoadCheck, load_check
 from mira.util.atomic import write_text_atomic
 
 MISSING = "n/a"
@@ -34,9 +42,17 @@ EXTENSIONS = (".md", ".csv", ".tex")
 Selector = Callable[[pd.DataFrame], pd.DataFrame]
 
 
+TIME_WORDS = re.compile(r"time|par-?2", re.IGNORECASE)
+"""What marks a table as reporting times: a column name or a text cell naming a time
+(``wall_time_s``, ``time_s``, ``common-success time (%)``, ``event time (s)``) or PAR-2."""
+
+
 @dataclass(frozen=True)
 class Table:
-    """A named result table: its frame, a one-line title and notes (records used first)."""
+    """A named result table: its frame, a one-line title and notes (records used first).
+
+    A table that reports times gets the load note of its records (``CoverageNote``) appended
+    when their load check is flagged."""
 
     name: str
     title: str
@@ -44,6 +60,44 @@ class Table:
     notes: tuple[str, ...] = ()
     formats: Mapping[str, str] = field(default_factory=dict)
     """Column -> format spec for floats in the rendered (non-CSV) forms."""
+
+    def __post_init__(self) -> None:
+        note = load_note(self)
+        if note is not None and note not in self.notes:
+            object.__setattr__(self, "notes", (*self.notes, note))
+
+
+def reports_times(table: Table) -> bool:
+    """True when a column name or a text cell of the table names a time or PAR-2."""
+    frame = table.frame
+    if any(TIME_WORDS.search(str(c)) for c in frame.columns):
+        return True
+    for col in frame.columns:
+        values = frame[col]
+        texts = pd.api.types.is_object_dtype(values) or pd.api.types.is_string_dtype(values)
+        if texts and any(isinstance(v, str) and TIME_WORDS.search(v) for v in values):
+            return True
+    return False
+
+
+def load_note(table: Table) -> str | None:
+    """The load note a table gets: its records' flagged load check, when it reports times."""
+    checks = [n.load for n in table.notes if isinstance(n, CoverageNote) and n.load is not None]
+    flagged = [c for c in checks if c.flagged]
+    if not flagged or not reports_times(table):
+        return None
+    return flagged[0].note()
+
+
+class CoverageNote(str):
+    """The records-used line, carrying the load check of those records (``load``)."""
+
+    load: LoadCheck | None
+
+    def __new__(cls, text: str, load: LoadCheck | None = None) -> CoverageNote:
+        note = super().__new__(cls, text)
+        note.load = load
+        return note
 
 
 # ------------------------------------------------------------------------------- record counts
@@ -59,6 +113,8 @@ class Coverage:
     """(present, expected) over the whole experiment, when only that is known."""
     experiment: int | None = None
     """Expected records of the whole experiment, when the table selects a part of them."""
+    load: LoadCheck | None = None
+    """The machine load behind the records used (``stats.load_check``), when known."""
 
     @property
     def complete(self) -> bool:
@@ -77,7 +133,8 @@ class Coverage:
                          f"{self.experiment - self.expected} expected records are outside it)")
         elif self.overall is not None:
             text += f" (the experiment has {self.overall[0]} of {self.overall[1]} expected)"
-        return text + ("" if self.complete else " - INCOMPLETE: results cover only these")
+        text += "" if self.complete else " - INCOMPLETE: results cover only these"
+        return CoverageNote(text, self.load)
 
 
 @dataclass(frozen=True)
@@ -90,17 +147,19 @@ class RecordCounter:
     """Expected run keys present among the records."""
 
     def coverage(self, used: pd.DataFrame, select: Selector | None = None) -> Coverage:
-        """Coverage of a table that used ``used``, chosen from the records by ``select``."""
+        """Coverage of a table that used ``used``, chosen from the records by ``select``, with
+        the load check of ``used``."""
+        load = load_check(used)
         if self.expected is None:
-            return Coverage(len(used))
+            return Coverage(len(used), load=load)
         total = (self.present, len(self.expected))
         if select is None:
-            return Coverage(len(used), len(self.expected))
+            return Coverage(len(used), len(self.expected), load=load)
         try:
             return Coverage(len(used), len(select(self.expected)),
-                            experiment=len(self.expected))
+                            experiment=len(self.expected), load=load)
         except KeyError:
-            return Coverage(len(used), overall=total)
+            return Coverage(len(used), overall=total, load=load)
 
 
 # ------------------------------------------------------------------------------- formatting

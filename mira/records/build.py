@@ -10,8 +10,13 @@ import numpy as np
 
 from mira.campaign.spec import par2
 from mira.records.schema import (
+    CPU_COUNT,
+    CPU_WAIT,
     FIELDS,
+    HELD_BYTES,
     LEG_NOT_PLANNED,
+    LOAD_AVG,
+    MEM_GROWTH,
     PROVENANCE_FIELDS,
     TIME_PHASES,
     VALIDATION_FIELDS,
@@ -21,6 +26,8 @@ from mira.records.schema import (
 from mira.util.vocab import STATUS_ERROR
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
+
     from mira.campaign.spec import RunSpec
     from mira.evaluate.mission import Evaluation
 
@@ -94,10 +101,24 @@ def _validation(evaluation: Evaluation) -> dict:
     return out
 
 
+def _load(load: Mapping[str, float | int | None] | None) -> dict:
+    """The machine-load columns (schema.LOAD_FIELDS) from a mapping; None where unknown."""
+    load = load or {}
+    cpus = load.get(CPU_COUNT)
+    return {LOAD_AVG: finite_or_none(load.get(LOAD_AVG)),
+            CPU_COUNT: None if cpus is None else int(cpus),
+            CPU_WAIT: finite_or_none(load.get(CPU_WAIT))}
+
+
 def record_from_evaluation(run: RunSpec, info: RunInfo, evaluation: Evaluation, *,
-                           par_factor: float, peak_mem_mb: float | None,
+                           par_factor: float, mem_growth_mb: float | None = None,
+                           held_bytes: int | None = None,
+                           load: Mapping[str, float | int | None] | None = None,
                            provenance: dict) -> dict:
-    """One record from an evaluated run; PAR-2 recomputed with the manifest's factor."""
+    """One record from an evaluated run; PAR-2 recomputed with the manifest's factor.
+
+    `mem_growth_mb`, `held_bytes` and `load` (keyed by schema.LOAD_FIELDS) are what the
+    runner measured (schema comments); None where not measured."""
     res = evaluation.result
     validated = bool(evaluation.validated)
     wall = float(evaluation.wall_time_s)
@@ -114,7 +135,9 @@ def record_from_evaluation(run: RunSpec, info: RunInfo, evaluation: Evaluation, 
         raw_path_length=raw_path_length(evaluation),
         **{k: int(v) for k, v in res.counters_dict().items()},
         **{f"t_{p}": finite_or_none(getattr(res.times, p)) for p in TIME_PHASES},
-        **_validation(evaluation), peak_mem_mb=finite_or_none(peak_mem_mb), **_legs(evaluation),
+        **_validation(evaluation), **{MEM_GROWTH: finite_or_none(mem_growth_mb)},
+        **{HELD_BYTES: None if held_bytes is None else int(held_bytes)}, **_load(load),
+        **_legs(evaluation),
         events=dumps(res.events), diagnostics=dumps(res.diagnostics),
     )
     rec.update({k: provenance.get(k) for k in PROVENANCE_FIELDS})

@@ -22,8 +22,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from mira.errors import InputError
-from mira.records.schema import FIELDS, PART_GLOB, SCHEMA, finite_or_none
+from mira.records.schema import FIELDS, LEGACY_NAMES, PART_GLOB, SCHEMA, finite_or_none
 from mira.util.atomic import write_atomic
+from mira.util.folders import RESULTS_DIR
 from mira.util.vocab import STATUSES
 
 if TYPE_CHECKING:
@@ -39,8 +40,21 @@ def _clean_float(value: object, field: pa.Field, key: object) -> float | None:
     return x
 
 
+def _renamed(rec: dict) -> dict:
+    """A record dict with its old column names (schema.LEGACY_NAMES) under the new ones."""
+    old = [k for k in rec if k in LEGACY_NAMES]
+    if not old:
+        return rec
+    out = {k: v for k, v in rec.items() if k not in LEGACY_NAMES}
+    for k in old:
+        out.setdefault(LEGACY_NAMES[k], rec[k])
+    return out
+
+
 def _clean(rec: dict) -> dict:
-    """Check a record against SCHEMA and map NaN/inf to null (in lists too)."""
+    """Check a record against SCHEMA and map NaN/inf to null (in lists too); a record read
+    raw from an older part (old column names) is written under the new names."""
+    rec = _renamed(rec)
     key = rec.get("run_key")
     unknown = set(rec) - set(FIELDS)
     if unknown:
@@ -85,7 +99,12 @@ def part_files(records_dir: str | Path) -> list[Path]:
 
 
 def _conform(table: pa.Table, schema: pa.Schema) -> pa.Table:
-    """Cast a stored table to `schema`; columns an older file lacks become null."""
+    """Cast a stored table to `schema`; columns an older file lacks become null, and a column
+    it holds under an old name (schema.LEGACY_NAMES) is read under the new one."""
+    renames = {old: new for old, new in LEGACY_NAMES.items()
+               if old in table.column_names and new not in table.column_names}
+    if renames:
+        table = table.rename_columns([renames.get(n, n) for n in table.column_names])
     cols = []
     for field in schema:
         if field.name in table.column_names:
@@ -116,7 +135,7 @@ def _short(exc: BaseException, limit: int = 160) -> str:
 
 def _foreign(names: Sequence[str]) -> str | None:
     """Why a table with these columns is not a record part (None when it may be one)."""
-    unknown = [n for n in names if n not in FIELDS]
+    unknown = [n for n in names if n not in FIELDS and n not in LEGACY_NAMES]
     missing = [n for n in _CORE if n not in names]
     dupes = sorted({n for n in names if list(names).count(n) > 1})
     if not (unknown or missing or dupes):
@@ -150,7 +169,9 @@ def read_part(path: str | Path, columns: Sequence[str] | None = None) -> pa.Tabl
     if foreign:
         raise UnreadablePart(path, foreign)
     try:
-        table = pq.read_table(path, columns=[n for n in schema.names if n in present],
+        wanted = set(schema.names)
+        wanted |= {old for old, new in LEGACY_NAMES.items() if new in wanted}
+        table = pq.read_table(path, columns=[n for n in present if n in wanted],
                               page_checksum_verification=True)
         table.validate(full=True)
         table = _conform(table, schema)
@@ -205,7 +226,7 @@ def repair_hint(part_or_records: str | Path) -> str:
     if records.name != "records":  # not a results/EXP/records folder
         return f"move the file out of {records} (keep it) and write its records again"
     results, experiment = records.parent.parent, records.parent.name
-    opt = "" if results == Path("results") else f" --results-dir {results}"
+    opt = "" if results == RESULTS_DIR else f" --results-dir {results}"
     return (f"run `mira repair {experiment}{opt}` to move unreadable parts to "
             f"{quarantine_dir(records)}/ (kept, nothing deleted), then `mira run "
             f"{experiment}{opt}` reruns their keys")

@@ -29,6 +29,7 @@ from mira.records.ompl_log import (
     Property,
     render_log,
 )
+from mira.records.schema import MEM_GROWTH
 from mira.util.provenance import package_version
 from mira.util.vocab import (
     DEFAULT_PROFILE,
@@ -82,7 +83,10 @@ RUN_PROPERTIES: tuple[tuple[Property, Callable[[dict], object]], ...] = (
     (Property("nodes added", INTEGER), lambda r: r["nodes_added"]),
     (Property("nodes initial", INTEGER), lambda r: r["nodes_initial"]),
     (Property("par2", REAL), lambda r: r["par2_s"]),
-    (Property("peak memory", REAL), lambda r: r["peak_mem_mb"]),
+    # the worker's memory growth during the timed call (mem_growth_mb, peak_mem_mb in older
+    # records; not a per-run peak); the property keeps its name, so existing Planner Arena
+    # databases and queries keep working
+    (Property("peak memory", REAL), lambda r: r[MEM_GROWTH]),
     (Property("reference length", REAL), lambda r: r["reference_length"]),
     (Property("reference ratio", REAL), lambda r: r["ref_ratio"]),
     (Property("run key", TEXT), lambda r: r["run_key"]),
@@ -104,7 +108,7 @@ COLUMNS = ("run_key", "map_id", "mission_id", "family", "pattern", "n_targets", 
            "seed", "status", "failure_reason", "validated", "wall_time_s", "par2_s",
            "path_length", "reference_length", "ref_ratio", "legs_completed", "nodes_initial",
            "nodes_added", "nodes_resident_max", "edges", "collision_checks",
-           "search_expansions", "min_clearance", "peak_mem_mb", "mira_version", "git_commit",
+           "search_expansions", "min_clearance", MEM_GROWTH, "mira_version", "git_commit",
            "host", "started_at")
 """The record columns the export reads."""
 

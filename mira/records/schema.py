@@ -63,8 +63,21 @@ LEG_FIELDS = ("leg_success", "leg_failure_reason", "leg_length", "leg_reference_
               "leg_nodes_added", "leg_time_s")
 PROVENANCE_FIELDS = ("mira_version", "git_commit", "git_dirty", "python_version",
                      "numpy_version", "host", "worker_pid", "started_at")
+MEM_GROWTH = "mem_growth_mb"
+"""How much the worker's memory grew during the timed call (see the schema comment below)."""
+HELD_BYTES = "held_bytes"
+"""Bytes of the NumPy arrays the run's result holds after the timed call (see below)."""
+LEGACY_NAMES = {"peak_mem_mb": MEM_GROWTH}
+"""Old column name -> its name now: record parts written before the rename are read (and old
+record dicts written) under the new name. `peak_mem_mb` always held the worker's memory
+growth during the call, not the run's own peak, hence the rename."""
+LOAD_AVG, CPU_COUNT, CPU_WAIT = "load_1m", "cpu_count", "cpu_wait_share"
+LOAD_FIELDS = (LOAD_AVG, CPU_COUNT, CPU_WAIT)
+"""The machine-load columns of a record (what they hold: the schema comment below); the
+analyses flag the time comparisons over records timed under load (`mira.analysis.stats`:
+LOAD_WAIT_MAX, LOAD_PER_CPU_MAX)."""
 TIMING_FIELDS = ("wall_time_s", "par2_s", *(f"t_{p}" for p in TIME_PHASES), "leg_time_s",
-                 "peak_mem_mb", "prep_cold_s", "prep_warm_s")
+                 MEM_GROWTH, "prep_cold_s", "prep_warm_s", *LOAD_FIELDS)
 """Fields that vary from one execution of the same key to the next (besides provenance and
 the `*_time_s` entries inside `events`)."""
 
@@ -73,14 +86,43 @@ _MEASURES = [
     *[_f(f"t_{p}", _F64) for p in TIME_PHASES],
     *[_f(name, _I64) for name in VALIDATION_FIELDS],
     _f("min_clearance", _F64),
-    # peak_mem_mb: MiB the worker process's resident set grew during the one timed planning
-    # call (peak RSS, VmHWM, after resetting it via /proc/self/clear_refs, minus the RSS
-    # before; NumPy and numba memory included). Memory the process already held and reuses
-    # is not counted, so a small run after a large one can show 0. Where clear_refs is not
-    # writable (not Linux): the peak of Python/NumPy allocations (tracemalloc) of a second,
-    # untimed planning pass. The method is `peak_mem_method` in `diagnostics` ("rss-hwm" or
-    # "tracemalloc"); null (and no method) under `mira run --no-memory`.
-    _f("peak_mem_mb", _F64),
+    # mem_growth_mb (peak_mem_mb before; old parts are read under the new name): MiB the
+    # worker process's memory grew during the one timed planning call. On Linux (method
+    # "rss-hwm") its resident set: peak RSS (VmHWM, reset via /proc/self/clear_refs just
+    # before the call) minus the RSS before, NumPy and numba allocations included. It is
+    # growth, not the run's own peak: memory the process already holds (freed by an earlier
+    # run and kept by the allocator) and reuses is not counted, so most runs in a warm worker
+    # show 0 and a run's figure depends on what ran before it in the worker. Where
+    # clear_refs is not writable (method "tracemalloc"): the peak of Python/NumPy
+    # allocations above the level before, in a second, untimed planning pass (numba's own
+    # allocations unseen). The method is `peak_mem_method` in `diagnostics`; null (and no
+    # method) under `mira run --no-memory`.
+    _f(MEM_GROWTH, _F64),
+    # held_bytes: bytes of the NumPy arrays the planner's returned result holds right after
+    # the timed call (delivered legs, and what the planner hands back: the final roadmap's
+    # resident nodes and edges for the roadmap planners, its raw paths for IAPF; A*, the
+    # RRTs and PRM-Rebuild discard their per-leg structures, so they hold their delivered
+    # paths only, and 0 after delivering none), each buffer counted once (views count their
+    # base); arrays of the per-map preparation cache (planners.prepared, reported as
+    # prep_*_s) and of the map are left out. Deterministic for a key (a content field),
+    # measured for every run, memory on or off (a walk of the result, about 0.1 ms); not the
+    # planner's working memory during the call, which nothing cheap sees (its node and edge
+    # counts are nodes_resident_max and edges). Null for an error record and in records
+    # written before.
+    _f(HELD_BYTES, _I64),
+    # Machine load, measured around the timed planning call (null where the platform has no
+    # such figure, and in records written before):
+    # load_1m: the host's 1-minute load average (os.getloadavg), the higher of the readings
+    #   just before and just after the call; it counts the campaign's own workers too, and
+    #   lags (an exponential average over about a minute).
+    # cpu_count: the host's CPUs (os.cpu_count), to compare load_1m with.
+    # cpu_wait_share: the share of the call's wall time the planning thread was runnable but
+    #   waiting for a CPU (the run-queue delay of /proc/thread-self/schedstat over the call's
+    #   wall time, Linux): about 0 when a CPU is free for it (Exp.9 on 2 workers, idle 2-CPU
+    #   machine: arm means 0.01-0.03), near 0.5 with one other busy process per CPU; a
+    #   direct, per-run measure of CPU contention (not of slowdowns while on a CPU, such as a
+    #   busy hyperthread sibling or shared caches).
+    _f(LOAD_AVG, _F64), _f(CPU_COUNT, _I32), _f(CPU_WAIT, _F64),
 ]
 _LEGS = [
     _f("waypoints", pa.list_(pa.list_(pa.list_(_I32)))),

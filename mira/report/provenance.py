@@ -1,8 +1,12 @@
-"""Provenance of the records behind a report: versions, commits, hosts and run times."""
+"""Provenance of the records behind a report: versions, commits, hosts, run times and the
+machine load the runs were timed under."""
 
 from __future__ import annotations
 
 import pandas as pd
+
+from mira.analysis.stats import load_check
+from mira.records.schema import CPU_WAIT, LOAD_AVG
 
 VERSION_COLUMNS = (("mira_version", "mira version"), ("git_commit", "git commit"),
                    ("python_version", "Python version"), ("numpy_version", "numpy version"),
@@ -67,4 +71,6 @@ def provenance_rows(records: pd.DataFrame, manifest_sha256: str = "") -> list[tu
     rows.append(("run time (sum of wall_time_s)", _wall_time(records)))
     starts, span = _span(records)
     rows += [("runs started (started_at)", starts), ("span of the start times", span)]
+    if not records.empty:
+        rows.append((f"machine load ({CPU_WAIT}, {LOAD_AVG})", load_check(records).summary()))
     return rows

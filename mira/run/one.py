@@ -1,20 +1,39 @@
 """One run key: its inputs from the manifest, `run_one` (the timed evaluation and its record),
-`failed_record` (the `error` record of a run that could not finish), and peak memory.
+`failed_record` (the `error` record of a run that could not finish), memory and machine load.
 
 Timing: each process runs one key at a time (a process-wide lock, so dask worker threads
-cannot overlap), after `warm_up()`. Peak memory is measured around the one timed planning
-call, outside its timer: on Linux the process's peak RSS is reset (`5` into
-/proc/self/clear_refs) just before it and VmHWM is read from /proc/self/status right after,
-so `peak_mem_mb` is the worker's RSS growth during planning (NumPy and numba allocations
-included) at the cost of a few /proc reads. Where clear_refs cannot be written, a second,
-untimed planning pass of the key under `tracemalloc` is the fallback (planners are
-deterministic given the key's RNG). The method is in the record's diagnostics JSON as
-`peak_mem_method` (`rss-hwm` or `tracemalloc`; absent when memory was not measured).
+cannot overlap), after `warm_up()`. A `CallProbe` wraps the one timed planning call, outside
+its timer (entered before the clock starts, left after it stops), and measures:
+
+* the machine load, always (schema.LOAD_FIELDS): the 1-minute load average before and after
+  the call, the host's CPU count, and the share of the call the planning thread spent
+  runnable but waiting for a CPU (/proc/thread-self/schedstat); tens of microseconds;
+* with `measure_memory`, the memory growth `mem_growth_mb`: on Linux the process's peak RSS
+  is reset (`5` into /proc/self/clear_refs) just before the call and VmHWM is read right
+  after, so it is the worker's RSS growth during planning (NumPy and numba allocations
+  included) at the cost of a few /proc reads. Where clear_refs cannot be written, a second,
+  untimed planning pass of the key under `tracemalloc` is the fallback (planners are
+  deterministic given the key's RNG). The method is in the record's diagnostics JSON as
+  `peak_mem_method` (`rss-hwm` or `tracemalloc`; absent when memory was not measured).
+
+Growth is not the run's own peak: memory the worker freed earlier and the allocator reuses
+does not grow the RSS (682 of Exp.9's 864 records show 0). A true per-run peak was not had
+cheaply (measured on Exp.9, issue 23): trimming the heap (`malloc_trim(0)`) before each call
+makes the growth nonzero for every run but moves the page faults into the timed call (PRM's
+wall time +7-9%); a second, untimed planning pass repeats what is ~85% of a run's time (under
+`tracemalloc`, which also slows the planner's Python and does not see numba's allocations,
+the campaign's runs took 2.8x); glibc's counters (mallinfo2) give bytes in use at instants,
+not a peak. So every record also carries `held_bytes` (`held_bytes()`): the bytes of the
+NumPy arrays the planner's result holds after the call (the delivered legs and the final
+roadmap the planner returns; per-map preparation left out), beside the roadmap's node and
+edge counters (nodes_resident_max, edges).
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import functools
 import os
 import threading
 import time
@@ -28,10 +47,11 @@ from mira.campaign.spec import SEQUENCE_MISSION, SEQUENCE_PATROL, Protocol, RunS
 from mira.errors import InputError
 from mira.evaluate.mission import evaluate_mission, planning_call
 from mira.grid.occupancy import OccupancyGrid
+from mira.planners import prepared as _prepared
 from mira.planners.base import MapUpdate
 from mira.planners.registry import activate_plugin, bound_ceiling
 from mira.records.build import error_record, record_from_evaluation, utc_now
-from mira.records.schema import RunInfo
+from mira.records.schema import CPU_COUNT, CPU_WAIT, LOAD_AVG, RunInfo
 from mira.util.provenance import provenance
 from mira.warmup import warm_up
 
@@ -41,6 +61,8 @@ if TYPE_CHECKING:
 _RUN_LOCK = threading.Lock()
 CLEAR_REFS = "/proc/self/clear_refs"
 PROC_STATUS = "/proc/self/status"
+SCHEDSTAT = "/proc/thread-self/schedstat"
+"""The calling thread's scheduler statistics: CPU time, run-queue wait (ns), timeslices."""
 METHOD_RSS = "rss-hwm"
 METHOD_TRACEMALLOC = "tracemalloc"
 MEMORY_METHOD_KEY = "peak_mem_method"
@@ -166,12 +188,16 @@ def failed_record(manifest: Any, run: RunSpec, reason: str, provenance_fields: d
 
 
 def _status_kb(name: str) -> int:
-    """A `VmXXX:  N kB` field of /proc/self/status, in KiB."""
-    with open(PROC_STATUS, encoding="ascii") as fh:
-        for line in fh:
-            if line.startswith(name + ":"):
-                return int(line.split()[1])
-    raise KeyError(name)
+    """A `VmXXX:  N kB` field of /proc/self/status, in KiB (one read of the file)."""
+    fd = os.open(PROC_STATUS, os.O_RDONLY)
+    try:
+        data = os.read(fd, 1 << 16)
+    finally:
+        os.close(fd)
+    at = data.find(name.encode("ascii") + b":")
+    if at < 0:
+        raise KeyError(name)
+    return int(data[at + len(name) + 1:data.index(b"\n", at)].split()[0])
 
 
 def reset_peak_rss() -> int | None:
@@ -184,7 +210,7 @@ def reset_peak_rss() -> int | None:
         finally:
             os.close(fd)
         return _status_kb("VmRSS")
-    except (OSError, KeyError, ValueError):
+    except (OSError, KeyError, ValueError, IndexError):
         return None
 
 
@@ -192,7 +218,7 @@ def rss_growth_mb(rss_before_kb: int) -> float | None:
     """Peak RSS since `reset_peak_rss` minus the RSS it returned, in MiB (None if unreadable)."""
     try:
         return max(0, _status_kb("VmHWM") - rss_before_kb) / 1024
-    except (OSError, KeyError, ValueError):
+    except (OSError, KeyError, ValueError, IndexError):
         return None
 
 
@@ -212,6 +238,174 @@ class RssProbe:
         self.mb = None if self._before is None else rss_growth_mb(self._before)
 
 
+def load_average() -> float | None:
+    """The host's 1-minute load average; None where the platform has none."""
+    try:
+        return float(os.getloadavg()[0])
+    except (OSError, AttributeError):
+        return None
+
+
+def run_queue_ns() -> int | None:
+    """Nanoseconds the calling thread has spent runnable but waiting for a CPU (the second
+    field of /proc/thread-self/schedstat); None where it cannot be read."""
+    try:
+        fd = os.open(SCHEDSTAT, os.O_RDONLY)
+        try:
+            return int(os.read(fd, 128).split()[1])
+        finally:
+            os.close(fd)
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+class CallProbe:
+    """Context manager around the timed planning call (entered before its clock starts, left
+    after it stops): `load` holds the record's machine-load columns (schema.LOAD_FIELDS), and
+    with `memory` `mb` the call's memory growth (MiB, RSS; None where the probe is
+    unavailable: then `run_one` falls back to `tracemalloc`). The run-queue reads sit
+    innermost, so their window is the call's."""
+
+    def __init__(self, memory: bool = False) -> None:
+        self.rss = RssProbe() if memory else None
+        self.load: dict[str, float | int | None] = {}
+        self._load0: float | None = None
+        self._wait0: int | None = None
+        self._t0 = 0.0
+
+    @property
+    def mb(self) -> float | None:
+        """The call's RSS growth (MiB); None without memory or where it is unavailable."""
+        return None if self.rss is None else self.rss.mb
+
+    def __enter__(self) -> CallProbe:
+        self._load0 = load_average()
+        if self.rss is not None:
+            self.rss.__enter__()
+        self._wait0 = run_queue_ns()
+        self._t0 = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        elapsed = time.perf_counter() - self._t0
+        wait1 = run_queue_ns()
+        if self.rss is not None:
+            self.rss.__exit__(*exc)
+        loads = [x for x in (self._load0, load_average()) if x is not None]
+        share = None
+        if self._wait0 is not None and wait1 is not None and elapsed > 0:
+            share = min(1.0, max(0.0, (wait1 - self._wait0) * 1e-9 / elapsed))
+        self.load = {LOAD_AVG: max(loads) if loads else None, CPU_COUNT: cpu_count(),
+                     CPU_WAIT: share}
+
+
+@functools.cache
+def cpu_count() -> int | None:
+    """The host's CPUs (os.cpu_count, read once: it reads a file each call)."""
+    return os.cpu_count()
+
+
+# ------------------------------------------------------------------------------- held bytes
+
+_SKIP, _ARRAY, _MAPPING, _ITEMS, _OBJECT = range(5)
+_KINDS: dict[type, tuple[int, tuple[str, ...]]] = {}
+"""type -> (how the walk treats its instances, the slot names it follows), decided once."""
+
+
+def _kind(cls: type) -> tuple[int, tuple[str, ...]]:
+    """How `array_buffers` walks an instance of `cls`: arrays are counted; dicts, lists,
+    tuples and sets, dataclasses and MIRA's own classes are followed (their values, fields,
+    attributes and slots); nothing else is (no callables, modules, classes or foreign
+    objects; no map: the OccupancyGrid is the run's input, not its own)."""
+    kind = _KINDS.get(cls)
+    if kind is None:
+        slots: tuple[str, ...] = ()
+        if issubclass(cls, np.ndarray):
+            how = _ARRAY
+        elif issubclass(cls, dict):
+            how = _MAPPING
+        elif issubclass(cls, list | tuple | set | frozenset):
+            how = _ITEMS
+        elif issubclass(cls, type | OccupancyGrid):
+            how = _SKIP
+        elif dataclasses.is_dataclass(cls) or cls.__module__.startswith("mira."):
+            how = _OBJECT
+            slots = tuple(n for c in cls.__mro__ for n in getattr(c, "__slots__", ())
+                          if isinstance(n, str) and n not in ("__dict__", "__weakref__"))
+        else:
+            how = _SKIP
+        kind = _KINDS[cls] = (how, slots)
+    return kind
+
+
+def _owner(arr: np.ndarray) -> np.ndarray:
+    """The array that owns `arr`'s buffer: its outermost NumPy base (itself when it owns it,
+    or when its memory belongs to a non-NumPy object such as a numba allocation)."""
+    while isinstance(arr.base, np.ndarray):
+        arr = arr.base
+    return arr
+
+
+def array_buffers(root: object, skip: frozenset[int] = frozenset()) -> dict[int, int]:
+    """id -> nbytes of each distinct owning buffer among the NumPy arrays reachable from
+    `root` (see `_kind`), leaving out the owners whose id is in `skip`."""
+    seen: set[int] = set()
+    buffers: dict[int, int] = {}
+    stack = [root]
+    while stack:
+        obj = stack.pop()
+        how, slots = _kind(type(obj))
+        if how == _SKIP or id(obj) in seen:
+            continue
+        seen.add(id(obj))
+        if how == _ARRAY:
+            owner = _owner(obj)
+            if id(owner) not in skip:
+                buffers[id(owner)] = int(owner.nbytes)
+        elif how == _MAPPING:
+            stack.extend(obj.values())
+        elif how == _ITEMS:
+            stack.extend(obj)
+        elif how == _OBJECT:
+            stack.extend(getattr(obj, "__dict__", {}).values())
+            stack.extend(getattr(obj, n) for n in slots if hasattr(obj, n))
+    return buffers
+
+
+_entry_owners: dict[int, tuple[object, frozenset[int]]] = {}
+"""id(cache entry) -> (the entry, kept so its id stays its own; the ids of its buffers)."""
+_shared_memo: tuple[tuple, frozenset[int]] = ((), frozenset())
+
+
+def shared_buffers() -> frozenset[int]:
+    """ids of the buffers the process shares across runs: the per-map preparation cache and
+    the grid pools' spare arrays (`mira.planners.prepared`; reported as preparation). A
+    cache entry is walked once, when first seen (entries do not change once built)."""
+    global _shared_memo
+    entries = list(getattr(_prepared, "_cache", {}).values())
+    pools = list(getattr(_prepared, "_pools", {}).values())
+    spares = [a for pool in pools for a in list(getattr(pool, "_free", ()))]
+    key = (tuple(map(id, entries)), tuple(map(id, spares)))
+    if key == _shared_memo[0]:
+        return _shared_memo[1]
+    for entry in entries:
+        if id(entry) not in _entry_owners:
+            _entry_owners[id(entry)] = (entry, frozenset(array_buffers(entry.value)))
+    live = set(key[0])
+    for gone in [k for k in _entry_owners if k not in live]:  # evicted: forget them
+        del _entry_owners[gone]
+    ids = {i for k in key[0] for i in _entry_owners[k][1]}
+    ids.update(id(_owner(a)) for a in spares)
+    _shared_memo = (key, frozenset(ids))
+    return _shared_memo[1]
+
+
+def held_bytes(result: object) -> int:
+    """Bytes of the NumPy arrays a planner's result holds (schema `held_bytes`): each owning
+    buffer once, the process's shared per-map structures left out."""
+    return sum(array_buffers(result, shared_buffers()).values())
+
+
 def campaign_planners(manifest: Any) -> frozenset:
     """The registered (algorithm, profile) pairs a manifest runs (plug-ins aside)."""
     return frozenset((r.algorithm, r.profile) for r in getattr(manifest, "runs", ())
@@ -228,8 +422,10 @@ def manifest_planners(manifest: Any) -> frozenset | None:
 def run_one(manifest: Manifest, run: RunSpec, measure_memory: bool = False) -> dict:
     """Evaluate one run key and return its record; an exception becomes an `error` record.
 
-    With `measure_memory`, `peak_mem_mb` is the RSS growth of the timed planning call
-    (`rss-hwm`), or where that probe is unavailable the peak of an untimed `tracemalloc` pass."""
+    Every record gets the machine load around the timed call and `held_bytes`; with
+    `measure_memory`, `mem_growth_mb` is the RSS growth of the timed planning call
+    (`rss-hwm`), or where that probe is unavailable the peak of an untimed `tracemalloc`
+    pass."""
     with _RUN_LOCK:
         warm_up(manifest_planners(manifest))
         prov = provenance()
@@ -242,22 +438,26 @@ def run_one(manifest: Manifest, run: RunSpec, measure_memory: bool = False) -> d
                                 or ".")
             fmap, poses, updates = run_inputs(manifest, run)
             poses = np.asarray(poses, dtype=np.int64).reshape(-1, 2)
-            probe = RssProbe() if measure_memory else None
+            probe = CallProbe(measure_memory)
             evaluation = evaluate_mission(
                 fmap.grid, poses, run.algorithm, run.rng(), seed=run.seed,
                 node_ceiling=run.node_ceiling, deadline_s=proto.deadline_s,
                 par_factor=proto.par_factor, profile=run.profile,
                 overrides=run.overrides_dict(), updates=updates, probe=probe)
-            peak = None if probe is None else probe.mb
+            growth = probe.mb
         except Exception as exc:  # noqa: BLE001 - a broken run must not end the campaign
             return failed_record(manifest, run, _message(exc), prov)
-        method = METHOD_RSS if peak is not None else None
-        if measure_memory and peak is None:
+        held = None
+        with contextlib.suppress(Exception):  # a plug-in's odd result must not fail the run
+            held = held_bytes(evaluation.result)
+        method = METHOD_RSS if growth is not None else None
+        if measure_memory and growth is None:
             with contextlib.suppress(Exception):
-                peak = peak_planning_mb(fmap.grid, poses, run, proto.deadline_s, updates)
+                growth = peak_planning_mb(fmap.grid, poses, run, proto.deadline_s, updates)
                 method = METHOD_TRACEMALLOC
         if method is not None:
             res = evaluation.result
             res.diagnostics = {**res.diagnostics, MEMORY_METHOD_KEY: method}
         return record_from_evaluation(run, info, evaluation, par_factor=proto.par_factor,
-                                      peak_mem_mb=peak, provenance=prov)
+                                      mem_growth_mb=growth, held_bytes=held,
+                                      load=probe.load, provenance=prov)
