@@ -94,7 +94,7 @@ def test_smoke_runs_validates_and_analyses_inside_the_study(study, capsys, monke
     code, brief, err = run(["analyze", "smoke", "--brief"], capsys)
     assert code == 0, err
     assert "table3_topology_success" in brief and "table4_pairwise_effects" in brief
-    assert "resource_compliance" not in brief and "note:" not in brief
+    assert "resource_compliance" not in brief and "note: records used" not in brief
     assert "5 tables with their notes (3 more than shown)" in brief
     assert len(brief.splitlines()) < len(out.splitlines()) // 2
     from mira.cli.app import app

@@ -17,7 +17,7 @@ from mira.analysis import inference as I
 from mira.analysis.compare import analyze_compare
 from mira.analysis.scenarios import analyze_scenarios
 from mira.analysis.settings import Settings
-from mira.analysis.tables import RecordCounter, Table, to_text, write_table
+from mira.analysis.tables import RecordCounter, Table, load_note, to_text, write_table
 from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 from mira.errors import InputError
 from mira.util.vocab import DEFAULT_PROFILE, PAPER_PROFILE
@@ -96,8 +96,11 @@ class AnalysisResult:
 
     def brief_text(self, headline: int = BRIEF_TABLES) -> str:
         """The first `headline` tables (each analysis lists its headline first) without their
-        notes, then one line saying where every table, note and figure was written."""
-        parts = [to_text(dataclasses.replace(t, notes=())) for t in self.tables[:headline]]
+        notes but the machine-load one, then where every table, note and figure was written."""
+        parts = []
+        for t in self.tables[:headline]:
+            load = load_note(t)
+            parts.append(to_text(dataclasses.replace(t, notes=() if load is None else (load,))))
         rest = len(self.tables) - min(headline, len(self.tables))
         parts.append(f"{len(self.tables)} tables with their notes ({rest} more than shown) in "
                      f"{self.out_dir / 'tables'}; {len(self.figures)} figures in "
