@@ -17,7 +17,8 @@ from _cli import run
 
 from mira.analysis import verdict as V
 from mira.analysis.analyze import analyze, method_labels
-from mira.campaign.spec import Protocol, RunSpec, par2
+from mira.campaign.spec import Protocol, RunSpec
+from mira.util.protocol import par2
 
 REPO = Path(__file__).resolve().parents[1]
 FAMILIES = ("maze", "room")

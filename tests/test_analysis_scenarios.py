@@ -12,8 +12,9 @@ import pytest
 
 from mira.analysis.analyze import analyze
 from mira.analysis.scenarios import ORDER, scenario_records
-from mira.campaign.spec import Protocol, RunSpec, par2
+from mira.campaign.spec import Protocol, RunSpec
 from mira.errors import InputError
+from mira.util.protocol import par2
 
 PROTOCOL = Protocol(deadline_s=60.0, par_factor=2.0, resamples=100)
 OPTIMUM = {3: 10.0, 10: 40.0}

@@ -22,7 +22,7 @@ from mira.grid.occupancy import OccupancyGrid
 from mira.planners import command
 from mira.planners.base import Budget, MapUpdate
 from mira.planners.command import CommandPlanner, PlannerProgramError, grace_s
-from mira.util.vocab import REASON_DEADLINE, STATUS_FAILED, STATUS_OK, STATUS_TIMEOUT
+from mira.util.protocol import REASON_DEADLINE, STATUS_FAILED, STATUS_OK, STATUS_TIMEOUT
 from mira.validate.validator import segment_cells, validate_mission
 
 ROOT = Path(__file__).resolve().parents[1]

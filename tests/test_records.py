@@ -73,7 +73,7 @@ def test_schema_has_the_record_vocabulary() -> None:
 
 def test_record_roundtrip(tmp_path: Path, evaluation) -> None:
     load = {LOAD_AVG: 1.25, CPU_COUNT: 2, CPU_WAIT: 0.125}
-    rec = record_from_evaluation(RUN, INFO, evaluation, par_factor=3.0, mem_growth_mb=1.5,
+    rec = record_from_evaluation(RUN, INFO, evaluation, mem_growth_mb=1.5,
                                  held_bytes=4096, load=load, provenance=_prov())
     assert set(rec) == set(FIELDS)
     assert rec["run_key"] == RUN.run_key and rec["validated"]
@@ -91,11 +91,12 @@ def test_record_roundtrip(tmp_path: Path, evaluation) -> None:
     assert HELD_BYTES in content_fields()  # a function of the key
 
 
-def test_par2_uses_the_manifest_factor(evaluation) -> None:
+def test_par2_uses_the_factor_the_run_was_evaluated_with(evaluation) -> None:
     failed = dict(vars(evaluation))
     failed["deadline_s"] = 1e-9  # the run now misses the deadline
+    failed["par_factor"] = 3.0
     ev = type(evaluation)(**failed)
-    rec = record_from_evaluation(RUN, INFO, ev, par_factor=3.0, provenance=_prov())
+    rec = record_from_evaluation(RUN, INFO, ev, provenance=_prov())
     assert not rec["validated"] and rec["par2_s"] == pytest.approx(3e-9)
     assert all(rec[k] is None for k in (MEM_GROWTH, HELD_BYTES, *LOAD_FIELDS))
 

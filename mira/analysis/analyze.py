@@ -13,14 +13,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mira.analysis import inference as I
 from mira.analysis.compare import analyze_compare
 from mira.analysis.scenarios import analyze_scenarios
 from mira.analysis.settings import Settings
 from mira.analysis.tables import RecordCounter, Table, load_note, to_text, write_table
-from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 from mira.errors import InputError
-from mira.util.vocab import DEFAULT_PROFILE, PAPER_PROFILE
+from mira.util.protocol import DEADLINE_S, DEFAULT_PROFILE, PAPER_PROFILE, PAR_FACTOR, RESAMPLES
 
 Analysis = Callable[[pd.DataFrame, Settings, Path], tuple[list[Table], list[Path]]]
 
@@ -173,7 +171,7 @@ def record_counter(experiment: str, records: pd.DataFrame, expected_keys: Iterab
 def _settings(protocol: Any, resamples: int | None, seed: int,
               counter: RecordCounter) -> Settings:
     """Analysis settings from the manifest protocol (None: the paper's defaults)."""
-    default_b = getattr(protocol, "resamples", None) or I.N_CLUSTER_BOOTSTRAP
+    default_b = getattr(protocol, "resamples", None) or RESAMPLES
     b = int(resamples if resamples is not None else default_b)
     if b < 1:
         raise InputError(f"resamples must be a positive integer, got {b}")

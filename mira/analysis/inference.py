@@ -19,9 +19,7 @@ from scipy import stats
 from statsmodels.stats.multitest import multipletests
 
 from mira.analysis.stats import FloatArray
-
-N_CLUSTER_BOOTSTRAP = 20_000
-"""Map-cluster bootstrap replicates (Exp.9)."""
+from mira.util.protocol import RESAMPLES
 
 N_PAIRED_BOOTSTRAP = 10_000
 """Paired mission bootstrap replicates (Exp.1-8)."""
@@ -264,7 +262,7 @@ def _cluster_bootstrap(values: Any, maps: Any, families: Any, estimator: str | E
 
 def cluster_bootstrap(values: Any, maps: Any, families: Any,
                       estimator: str | Estimator = "mean",
-                      n_resamples: int = N_CLUSTER_BOOTSTRAP, rng: RngLike = 0,
+                      n_resamples: int = RESAMPLES, rng: RngLike = 0,
                       roster: Mapping[Any, Any] | None = None,
                       level: float = 0.95) -> BootstrapCI:
     """Topology-stratified map-cluster bootstrap percentile CI (vectorised)."""
@@ -274,7 +272,7 @@ def cluster_bootstrap(values: Any, maps: Any, families: Any,
 
 def cluster_bootstrap_slow(values: Any, maps: Any, families: Any,
                            estimator: str | Estimator = "mean",
-                           n_resamples: int = N_CLUSTER_BOOTSTRAP, rng: RngLike = 0,
+                           n_resamples: int = RESAMPLES, rng: RngLike = 0,
                            roster: Mapping[Any, Any] | None = None,
                            level: float = 0.95) -> BootstrapCI:
     """The same bootstrap with a Python loop per resample (tests and benchmark only)."""
@@ -474,7 +472,7 @@ class NonInferiority:
 
 def clearance_noninferiority(mira: Any, baseline: Any, maps: Any, families: Any,
                              margin: float = CLEARANCE_MARGIN, q: float = 0.10,
-                             n_resamples: int = N_CLUSTER_BOOTSTRAP, rng: RngLike = 0,
+                             n_resamples: int = RESAMPLES, rng: RngLike = 0,
                              roster: Mapping[Any, Any] | None = None) -> NonInferiority:
     """Non-inferiority of MIRA's unit clearances: map-cluster CI of q10(MIRA) - q10(b)."""
     values = np.column_stack([np.asarray(mira, float), np.asarray(baseline, float)])

@@ -8,10 +8,9 @@ from dataclasses import dataclass, field
 
 import pandas as pd
 
-from mira.analysis import inference as I
 from mira.analysis.tables import RecordCounter
-from mira.campaign.spec import DEADLINE_S, PAR_FACTOR
 from mira.errors import InputError
+from mira.util.protocol import DEADLINE_S, PAR_FACTOR, RESAMPLES
 
 
 @dataclass(frozen=True)
@@ -22,7 +21,7 @@ class Settings:
     par_factor: float = PAR_FACTOR
     protocol_k: int | None = None
     """Seeds per unit the protocol prescribed (Exp.9: 5), if known."""
-    resamples: int = I.N_CLUSTER_BOOTSTRAP
+    resamples: int = RESAMPLES
     seed: int = 0
     counter: RecordCounter = field(default_factory=RecordCounter)
 

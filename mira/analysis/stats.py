@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mira.campaign.spec import DEADLINE_S, PAR_FACTOR, par2  # noqa: F401 (S.par2)
 from mira.records.schema import CPU_COUNT, CPU_WAIT, LOAD_AVG
+from mira.util.protocol import DEADLINE_S, PAR_FACTOR, par2  # noqa: F401 (S.par2)
 
 MIRA = "mira-prm"
 """The algorithm name of MIRA-PRM in the records."""

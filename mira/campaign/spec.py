@@ -9,30 +9,9 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from typing import Any
 
-import numpy as np
-
+from mira.util.protocol import DEADLINE_S, PAR_FACTOR, RESAMPLES
 from mira.util.seeding import run_rng, stable_key
-
-DEADLINE_S = 60.0
-"""Per-mission wall-clock deadline, seconds (the paper's; a manifest's protocol may differ)."""
-
-PAR_FACTOR = 2.0
-"""PAR-2: a non-validated run scores PAR_FACTOR x the deadline."""
-
-
-
-def par2(wall_time_s: Any, validated: Any, deadline_s: float = DEADLINE_S,
-         par_factor: float = PAR_FACTOR) -> Any:
-    """PAR-2: the wall time of a validated run, else par_factor x the deadline.
-
-    The one home of the score: records, `mira plan --json` and the analyses all call it.
-    Scalars give a float, arrays an array.
-    """
-    out = np.where(np.asarray(validated, dtype=bool), np.asarray(wall_time_s, dtype=float),
-                   par_factor * deadline_s)
-    return float(out) if out.ndim == 0 else out
 
 
 @dataclass(frozen=True)
@@ -68,7 +47,7 @@ class Protocol:
     par_factor: float = PAR_FACTOR
     seeds_per_unit: int | None = None
     """Seeds the protocol prescribed per unit, when it differs from the seeds run (Exp.9: 5)."""
-    resamples: int = 20_000
+    resamples: int = RESAMPLES
 
 
 @dataclass(frozen=True)

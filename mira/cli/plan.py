@@ -7,7 +7,6 @@ from typing import Annotated
 
 import typer
 
-from mira.campaign.spec import DEADLINE_S
 from mira.cli.common import (
     JsonOpt,
     MapArg,
@@ -16,6 +15,7 @@ from mira.cli.common import (
     require_suffix,
 )
 from mira.errors import InputError
+from mira.util.protocol import DEADLINE_S
 
 FrameOpt = Annotated[str, typer.Option(
     "--frame", help="Pose frame: cells (row,col) or world (x,y in metres in the map frame of "

@@ -27,7 +27,7 @@ from mira.planners.base import Budget, MapUpdate, MissionResult
 from mira.planners.geometry.collision import greedy_shortcut
 from mira.planners.parameters import declared_parameters
 from mira.planners.registry import PlannerSpec, get_spec, parameter_default, resolve_planner
-from mira.util.vocab import STATUS_OK, STATUSES
+from mira.util.protocol import COUNTER_FIELDS, STATUS_OK, STATUSES
 from mira.validate.validator import validate_mission
 
 SEED = 7
@@ -37,8 +37,6 @@ DEADLINE_S = 30.0
 SHORT_DEADLINE_S = 0.25
 GRACE_S = 1.0
 """The deadline rule: a planner given SHORT_DEADLINE_S returns within it plus GRACE_S."""
-COUNTER_FIELDS = ("nodes_initial", "nodes_added", "nodes_resident_max", "edges",
-                  "collision_checks", "search_expansions", "refine_rounds")
 CAPABILITIES = ("honours_ceiling", "accepts_updates")
 POSES = np.array([[2, 2], [13, 17], [3, 4]], dtype=np.int64)
 CLOSED = np.array([[7, 10], [8, 10]], dtype=np.int64)

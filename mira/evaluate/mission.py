@@ -11,13 +11,14 @@ from typing import Any
 
 import numpy as np
 
-from mira.campaign.spec import DEADLINE_S, PAR_FACTOR, par2
 from mira.evaluate.outcome import settle
 from mira.evaluate.reference import ReferenceLeg, reference_legs
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import Budget, MapUpdate, MissionResult
 from mira.planners.prepared import PrepTiming, prep_timing
 from mira.planners.registry import get_spec
+from mira.util import protocol
+from mira.util.protocol import DEADLINE_S, PAR_FACTOR, par2
 from mira.validate.validator import ValidationReport, validate_mission
 
 
@@ -43,24 +44,20 @@ class Evaluation:
 
     @property
     def within_ceiling(self) -> bool:
-        """True when the resident-node maximum respects the ceiling (or there is none)."""
-        return self.node_ceiling is None or (
-            self.result.counters.nodes_resident_max <= self.node_ceiling
-        )
+        """True when the resident-node maximum respects the ceiling (util.protocol)."""
+        return protocol.within_ceiling(self.result.counters.nodes_resident_max,
+                                       self.node_ceiling)
 
     @property
     def validated(self) -> bool:
-        """Succeeded before the deadline, within the ceiling, and the validator found nothing."""
-        return (
-            self.result.success
-            and self.validation.valid
-            and self.wall_time_s <= self.deadline_s
-            and self.within_ceiling
-        )
+        """Succeeded before the deadline, within the ceiling, and the validator found nothing
+        (util.protocol.is_validated)."""
+        return protocol.is_validated(self.result.success, self.validation.valid,
+                                     self.wall_time_s, self.deadline_s, self.within_ceiling)
 
     @property
     def par2_s(self) -> float:
-        """PAR-2 score with the protocol's factor (campaign.spec.par2)."""
+        """PAR-2 score with the protocol's factor (util.protocol.par2)."""
         return par2(self.wall_time_s, self.validated, self.deadline_s, self.par_factor)
 
     @property

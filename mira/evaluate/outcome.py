@@ -3,7 +3,7 @@
 Built-in planners, Python plug-ins, JSON Lines programs and the OMPL adapter all come through
 `evaluate_mission`, which applies `settle` to what the timed call returned. A run whose wall
 time passed the deadline gets status `timeout` and failure reason `deadline` (so it is never
-validated and its PAR-2 is factor x deadline, `campaign.spec.par2`), even when the planner
+validated and its PAR-2 is factor x deadline, `util.protocol.par2`), even when the planner
 claimed `ok` or `failed` after the deadline. `error` stays what the runner records for a
 planner that raised (a crash, a protocol fault): the rule never makes or hides one.
 """

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from mira.campaign.spec import DEADLINE_S, LIMITS
+from mira.campaign.spec import LIMITS
 from mira.errors import InputError
 from mira.evaluate.mission import Evaluation, evaluate_mission, planning_call
 from mira.grid.frame import (
@@ -32,6 +32,7 @@ from mira.grid.missions import check_poses, format_poses, parse_poses
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import MapUpdate
 from mira.planners.registry import get_spec, resolve_planner, supports_updates
+from mira.util.protocol import DEADLINE_S
 from mira.util.seeding import run_rng, stable_key
 
 FRAMES = ("cells", "world")

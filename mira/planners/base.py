@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, make_dataclass
 from typing import ClassVar, Protocol
 
 import numpy as np
 
 from mira.grid.occupancy import OccupancyGrid
-from mira.util.vocab import (  # noqa: F401  (the contract's vocabulary, one home: util.vocab)
+from mira.util.protocol import (  # noqa: F401  (the contract's vocabulary, one home)
+    COUNTER_FIELDS,
     DEFAULT_PROFILE,
     REASON_CEILING,
     REASON_CEILING_EXHAUSTED,
@@ -29,6 +30,7 @@ from mira.util.vocab import (  # noqa: F401  (the contract's vocabulary, one hom
     STATUS_OK,
     STATUS_TIMEOUT,
     STATUSES,
+    TIME_PHASES,
 )
 
 
@@ -48,29 +50,13 @@ class MapUpdate:
     name: str = "closure"
 
 
-@dataclass
-class Counters:
-    """Work counters summed over the mission (resident max is a maximum, edges are final)."""
+Counters = make_dataclass("Counters", [(n, int, 0) for n in COUNTER_FIELDS])
+Counters.__doc__ = ("Work counters summed over the mission (resident max is a maximum, edges "
+                    "are final); the names are util.protocol.COUNTER_FIELDS.")
 
-    nodes_initial: int = 0
-    nodes_added: int = 0
-    nodes_resident_max: int = 0
-    edges: int = 0
-    collision_checks: int = 0
-    search_expansions: int = 0
-    refine_rounds: int = 0
-
-
-@dataclass
-class TimeBreakdown:
-    """Seconds spent per phase (the parts of the planner's end-to-end time)."""
-
-    priors: float = 0.0
-    sampling: float = 0.0
-    connection: float = 0.0
-    queries: float = 0.0
-    refinement: float = 0.0
-    post: float = 0.0
+TimeBreakdown = make_dataclass("TimeBreakdown", [(n, float, 0.0) for n in TIME_PHASES])
+TimeBreakdown.__doc__ = ("Seconds spent per phase (the parts of the planner's end-to-end "
+                         "time); the names are util.protocol.TIME_PHASES.")
 
 
 @dataclass

@@ -158,7 +158,7 @@ def check_class(cls: type, target: str) -> None:
 def load_class(target: str, base_dir: Path | None = None) -> LoadedClass:
     """Import and check a plug-in class; its profiles are `default` (no arguments) plus the
     `profiles` class attribute, a mapping profile -> constructor keyword arguments."""
-    from mira.util.vocab import DEFAULT_PROFILE
+    from mira.util.protocol import DEFAULT_PROFILE
 
     cls = import_target(target, base_dir)
     check_class(cls, target)

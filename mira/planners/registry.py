@@ -38,7 +38,7 @@ from mira.planners.plugins import (
 )
 from mira.planners.prm import PRMPlanner, PRMRebuildPlanner
 from mira.planners.rrt import MMDRRTPlanner, RRTPlanner, RRTStarParams, RRTStarPlanner
-from mira.util.vocab import PAPER_PROFILE
+from mira.util.protocol import PAPER_PROFILE
 
 ANYTIME_PROFILE = "anytime"
 """MIRA-PRM beyond the paper: an unsolved leg keeps refining until solved, out of nodes or out

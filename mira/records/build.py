@@ -8,7 +8,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mira.campaign.spec import par2
 from mira.records.schema import (
     CPU_COUNT,
     CPU_WAIT,
@@ -23,7 +22,7 @@ from mira.records.schema import (
     RunInfo,
     finite_or_none,
 )
-from mira.util.vocab import STATUS_ERROR
+from mira.util.protocol import STATUS_ERROR, par2
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -111,11 +110,11 @@ def _load(load: Mapping[str, float | int | None] | None) -> dict:
 
 
 def record_from_evaluation(run: RunSpec, info: RunInfo, evaluation: Evaluation, *,
-                           par_factor: float, mem_growth_mb: float | None = None,
+                           mem_growth_mb: float | None = None,
                            held_bytes: int | None = None,
                            load: Mapping[str, float | int | None] | None = None,
                            provenance: dict) -> dict:
-    """One record from an evaluated run; PAR-2 recomputed with the manifest's factor.
+    """One record from an evaluated run (its PAR-2 with the factor the run was evaluated with).
 
     `mem_growth_mb`, `held_bytes` and `load` (keyed by schema.LOAD_FIELDS) are what the
     runner measured (schema comments); None where not measured."""
@@ -128,7 +127,7 @@ def record_from_evaluation(run: RunSpec, info: RunInfo, evaluation: Evaluation, 
         wall_time_s=wall,
         prep_cold_s=finite_or_none(evaluation.prep_cold_s),
         prep_warm_s=finite_or_none(evaluation.prep_warm_s),
-        par2_s=par2(wall, validated, evaluation.deadline_s, par_factor),
+        par2_s=float(evaluation.par2_s),
         path_length=finite_or_none(evaluation.path_length),
         reference_length=finite_or_none(evaluation.reference_length),
         ref_ratio=finite_or_none(evaluation.ref_ratio), legs_completed=int(res.legs_completed),

@@ -25,7 +25,7 @@ from mira.errors import InputError
 from mira.records.schema import FIELDS, LEGACY_NAMES, PART_GLOB, SCHEMA, finite_or_none
 from mira.util.atomic import write_atomic
 from mira.util.folders import RESULTS_DIR
-from mira.util.vocab import STATUSES
+from mira.util.protocol import STATUSES
 
 if TYPE_CHECKING:
     import pandas as pd

@@ -30,14 +30,14 @@ from mira.records.ompl_log import (
     render_log,
 )
 from mira.records.schema import MEM_GROWTH
-from mira.util.provenance import package_version
-from mira.util.vocab import (
+from mira.util.protocol import (
     DEFAULT_PROFILE,
     REASON_UNREACHABLE,
     STATUS_ERROR,
     STATUS_OK,
     STATUS_TIMEOUT,
 )
+from mira.util.provenance import package_version
 
 if TYPE_CHECKING:
     import pyarrow as pa

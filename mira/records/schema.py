@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pyarrow as pa
 
+from mira.util.protocol import COUNTER_FIELDS, TIME_PHASES
+
 SCHEMA_VERSION = "1"
 PART_GLOB = "part-*.parquet"
 LEG_NOT_PLANNED = "not_planned"
@@ -54,9 +56,6 @@ _OUTCOME = [
     # not report it (or in records written before). A*: its optimal grid path.
     _f("raw_path_length", _F64),
 ]
-COUNTER_FIELDS = ("nodes_initial", "nodes_added", "nodes_resident_max", "edges",
-                  "collision_checks", "search_expansions", "refine_rounds")
-TIME_PHASES = ("priors", "sampling", "connection", "queries", "refinement", "post")
 VALIDATION_FIELDS = ("collision_cells", "out_of_bounds_cells", "invalid_segments",
                      "goal_mismatches")
 LEG_FIELDS = ("leg_success", "leg_failure_reason", "leg_length", "leg_reference_length",

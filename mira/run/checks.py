@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mira.campaign.spec import RunSpec, par2
+from mira.campaign.spec import RunSpec
 from mira.errors import InputError
 from mira.evaluate.mission import map_versions, validate_by_map_version
 from mira.evaluate.reference import reference_legs
@@ -38,6 +38,7 @@ from mira.records.io import (
 )
 from mira.records.schema import VALIDATION_FIELDS, finite_or_none, records_dir
 from mira.run.one import run_inputs
+from mira.util.protocol import is_validated, par2, within_ceiling
 from mira.validate.validator import ValidationReport
 
 if TYPE_CHECKING:
@@ -201,11 +202,6 @@ def _derived_checks(manifest: Manifest, row: dict, out: _Derived) -> None:
         out.add("ref_ratio", row, row["ref_ratio"], finite_or_none(ratio))
 
 
-def _within_ceiling(row: dict) -> bool:
-    ceiling, resident = row["node_ceiling"], row["nodes_resident_max"]
-    return ceiling is None or (resident is not None and resident <= ceiling)
-
-
 def _stored_validation_problems(key: str, row: dict, rep: ValidationReport) -> list[str]:
     """The validator fields a record stores against the re-validation of its waypoints."""
     diff = [f"{name} {row[name]} vs {getattr(rep, name)}" for name in VALIDATION_FIELDS
@@ -238,8 +234,9 @@ def _revalidation_problems(manifest: Manifest, run: RunSpec, row: dict) -> list[
                    f"(collision_cells={rep.collision_cells}, out_of_bounds_cells="
                    f"{rep.out_of_bounds_cells}, invalid_segments={rep.invalid_segments}, "
                    f"goal_mismatches={rep.goal_mismatches})")
-    should = (row["status"] == STATUS_OK and rep.valid and not _bad_time(wall)
-              and wall <= deadline and _within_ceiling(row))
+    should = not _bad_time(wall) and is_validated(
+        row["status"] == STATUS_OK, rep.valid, wall, deadline,
+        within_ceiling(row["nodes_resident_max"], row["node_ceiling"]))
     if should and not row["validated"] and "validated" not in row["_absent"]:
         out.append(f"record {key}: not validated, but its status is ok and its stored "
                    "waypoints pass re-validation within the deadline and the ceiling")
@@ -276,7 +273,7 @@ def _row_problems(manifest: Manifest, run: RunSpec, row: dict, deep: bool) -> li
     if (row["status"] == STATUS_OK and _bad_time(wall)) or (wall is not None and wall < 0):
         out.append(f"record {key}: invalid wall_time_s {wall} on a '{row['status']}' row")
     ceiling, resident = row["node_ceiling"], row["nodes_resident_max"]
-    if ceiling is not None and resident is not None and resident > ceiling:
+    if resident is not None and not within_ceiling(resident, ceiling):
         out.append(f"record {key}: ceiling violation, nodes_resident_max {resident} > "
                    f"node_ceiling {ceiling}")
     if row["status"] == STATUS_ERROR:

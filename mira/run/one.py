@@ -458,6 +458,6 @@ def run_one(manifest: Manifest, run: RunSpec, measure_memory: bool = False) -> d
         if method is not None:
             res = evaluation.result
             res.diagnostics = {**res.diagnostics, MEMORY_METHOD_KEY: method}
-        return record_from_evaluation(run, info, evaluation, par_factor=proto.par_factor,
+        return record_from_evaluation(run, info, evaluation,
                                       mem_growth_mb=growth, held_bytes=held,
                                       load=probe.load, provenance=prov)

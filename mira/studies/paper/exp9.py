@@ -34,7 +34,7 @@ CORE = "core"
 """The condition of the 576 core runs."""
 
 PAR2 = "par2_s"
-"""The PAR-2 column: the record's stored score (campaign.spec.par2 with the protocol's factor)."""
+"""The PAR-2 column: the record's stored score (util.protocol.par2 with the protocol's factor)."""
 
 PP, RATIO = "pp", "ratio"
 """Effect kinds: a difference of proportions (pp) or a relative effect (ratio of means, %)."""
