@@ -89,6 +89,10 @@ SCENARIO_PATTERN = "scenario"
 """The `pattern` of a mission taken from a scenario file (one target: start, then goal)."""
 
 
+RUN_IDENTITY = ("experiment", "condition", "map_id", "mission_id", "algorithm", "profile", "seed")
+"""The RunSpec fields that name a run: a record carries them, and they must match its key's."""
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One run key: which planner configuration runs on which mission, with which seed."""

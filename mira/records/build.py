@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from mira.campaign.spec import RUN_IDENTITY
 from mira.records.schema import (
     CPU_COUNT,
     CPU_WAIT,
@@ -53,10 +54,9 @@ def dumps(obj: Any) -> str:
 
 def _identity(run: RunSpec, info: RunInfo, node_ceiling: int | None) -> dict:
     return {
-        "run_key": run.run_key, "experiment": run.experiment, "condition": run.condition,
-        "map_id": run.map_id, "family": info.family, "mission_id": run.mission_id,
-        "pattern": info.pattern, "n_targets": info.n_targets, "algorithm": run.algorithm,
-        "profile": run.profile, "seed": int(run.seed), "node_ceiling": node_ceiling,
+        "run_key": run.run_key, **{f: getattr(run, f) for f in RUN_IDENTITY},
+        "seed": int(run.seed), "family": info.family, "pattern": info.pattern,
+        "n_targets": info.n_targets, "node_ceiling": node_ceiling,
         "overrides": run.overrides, "sequence": run.sequence, "epochs": int(run.epochs),
         "closure": run.closure, "closure_before_leg": run.closure_before_leg,
         "n_legs": info.n_legs, "plugin": run.plugin or None,

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mira.campaign.spec import RunSpec
+from mira.campaign.spec import RUN_IDENTITY, RunSpec
 from mira.errors import InputError
 from mira.evaluate.mission import map_versions, validate_by_map_version
 from mira.evaluate.reference import reference_legs
@@ -44,13 +44,10 @@ from mira.validate.validator import ValidationReport
 if TYPE_CHECKING:
     from mira.campaign.manifest import Manifest
 
-_CHECK_COLUMNS = ["run_key", "experiment", "condition", "map_id", "mission_id", "algorithm",
-                  "profile", "seed", "status", "validated", "wall_time_s", "par2_s",
+_CHECK_COLUMNS = ["run_key", *RUN_IDENTITY, "status", "validated", "wall_time_s", "par2_s",
                   "node_ceiling", "nodes_resident_max", "path_length", "reference_length",
                   "ref_ratio", "waypoints", "leg_success", "leg_length", "leg_reference_length",
                   *VALIDATION_FIELDS, "min_clearance"]
-_IDENTITY_CHECK = ("experiment", "condition", "map_id", "mission_id", "algorithm", "profile",
-                   "seed")
 MAX_LISTED = 10
 REL_TOL = 1e-9
 """Relative tolerance of a recomputed derived field (float summation order aside, exact)."""
@@ -264,7 +261,7 @@ def _reference_problems(manifest: Manifest, run: RunSpec, row: dict) -> list[str
 
 def _row_problems(manifest: Manifest, run: RunSpec, row: dict, deep: bool) -> list[str]:
     key, out = row["run_key"], []
-    bad = [f for f in _IDENTITY_CHECK if row[f] != getattr(run, f)]
+    bad = [f for f in RUN_IDENTITY if row[f] != getattr(run, f)]
     if bad:
         out.append(f"record {key}: {', '.join(bad)} do(es) not match the manifest's run")
     if row["status"] not in STATUSES:
