@@ -10,7 +10,7 @@ import numpy as np
 from _common import report
 
 from mira.analysis import inference
-from mira.workspace import analyze_experiment
+from mira.pipeline import analyze_experiment
 
 
 def main() -> None:

@@ -23,9 +23,9 @@ import numpy as np
 from _common import report
 
 from mira.evaluate.mission import fresh_grid
+from mira.pipeline import ensure_manifest
 from mira.planners.base import Budget
 from mira.planners.command import CommandPlanner
-from mira.workspace import ensure_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "straight_line_planner.py"

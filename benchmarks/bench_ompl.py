@@ -19,8 +19,8 @@ import numpy as np
 from _common import report
 
 from mira.evaluate.mission import evaluate_mission
+from mira.pipeline import ensure_manifest
 from mira.warmup import warm_up
-from mira.workspace import ensure_manifest
 
 PAIRS: dict[str, tuple[tuple[str, dict | None], ...]] = {
     "prm": (("ompl-prm", None),),

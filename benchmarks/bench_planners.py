@@ -20,11 +20,11 @@ from _common import MOVINGAI_DIR, report
 
 from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import generate_map
-from mira.grid.io import load_grid
+from mira.grid.map_files import load_grid
 from mira.grid.missions import generate_mission
+from mira.pipeline import ensure_manifest
 from mira.planners.base import MapUpdate
 from mira.warmup import warm_up
-from mira.workspace import ensure_manifest
 
 PATTERNS = ("cross-zone", "distributed", "clustered", "random")
 SHARED_MAPS = MOVINGAI_DIR

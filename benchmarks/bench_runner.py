@@ -13,11 +13,11 @@ from pathlib import Path
 
 from _common import report
 
-from mira.records.io import read_frame
+from mira.records.parts import read_frame
 from mira.records.schema import records_dir
 from mira.run.campaign import run_campaign
 from mira.warmup import warm_up
-from mira.workspace import ensure_manifest
+from mira.pipeline import ensure_manifest
 
 
 def _campaign(experiment: str, jobs: int, memory: bool) -> tuple[float, float, int]:

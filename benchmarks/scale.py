@@ -245,7 +245,7 @@ def worker(job: dict) -> dict:
     """Plan every mission x seed x planner on one map at one factor; validate afterwards."""
     from mira.evaluate.mission import planning_call
     from mira.evaluate.reference import reference_legs
-    from mira.grid.io import load_grid
+    from mira.grid.map_files import load_grid
     from mira.validate.validator import validate_mission
     from mira.warmup import warm_up
 
@@ -588,7 +588,7 @@ def main(argv: list[str] | None = None) -> None:
         result = worker(json.loads(args.worker))
         Path(args.worker_out).write_text(json.dumps(result))
         return
-    from mira.grid.io import load_grid
+    from mira.grid.map_files import load_grid
 
     factors = _ints(args.sizes or ",".join(map(str, DEFAULT_FACTORS)))
     ros_factors = _ints(args.ros_sizes)

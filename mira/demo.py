@@ -13,7 +13,7 @@ from pathlib import Path
 from mira.errors import InputError
 from mira.evaluate.mission import evaluate_mission
 from mira.grid.families import FAMILIES, generate_map
-from mira.grid.io import load_grid, save_closures, save_grid
+from mira.grid.map_files import load_grid, save_closures, save_grid
 from mira.grid.missions import format_poses, generate_mission
 from mira.plotting import plot_map
 from mira.util.seeding import rng_for

@@ -359,7 +359,7 @@ def test_every_numeric_option_is_parsed_within_its_declared_range():
 @pytest.fixture(scope="module")
 def a_map(tmp_path_factory):
     from mira.grid.families import generate_map
-    from mira.grid.io import save_grid
+    from mira.grid.map_files import save_grid
 
     path = tmp_path_factory.mktemp("map") / "rooms.npy"
     save_grid(generate_map("rooms", 3).grid, path)

@@ -7,7 +7,7 @@ import pytest
 from _cli import run
 from _paths import MOVINGAI_DIR as MOVINGAI
 
-from mira.grid.io import load_grid
+from mira.grid.map_files import load_grid
 
 
 @pytest.fixture

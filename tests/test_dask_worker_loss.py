@@ -13,7 +13,7 @@ from _cli import run
 
 import mira.run.campaign as campaign_mod
 from mira.campaign.manifest import load_manifest
-from mira.records.io import read_records
+from mira.records.parts import read_records
 from mira.records.schema import records_dir
 from mira.run.campaign import run_campaign
 from mira.run.tasks import RUN_DELAY_ENV

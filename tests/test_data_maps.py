@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from _paths import DATA, ROS_DIR
 
-from mira.grid.io import load_grid
+from mira.grid.map_files import load_grid
 
 MAPS_DIR = DATA / "maps"
 NOT_LISTED = ("README.md", "SHA256SUMS")

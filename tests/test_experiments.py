@@ -14,7 +14,7 @@ from mira.campaign.definition import experiment_path, load_definition
 from mira.campaign.expand import list_experiments, load_design
 from mira.campaign.spec import SEQUENCE_PATROL
 from mira.errors import InputError
-from mira.grid.io import save_grid
+from mira.grid.map_files import save_grid
 from mira.grid.occupancy import OccupancyGrid
 
 EXP_DIR = Path(__file__).resolve().parents[1] / "experiments"

@@ -10,7 +10,6 @@ from pathlib import Path
 import pytest
 from _cli import run
 
-from mira.records.io import read_usable_records
 from mira.records.ompl_export import (
     ABORT,
     CRASH,
@@ -28,6 +27,7 @@ from mira.records.ompl_log import (
     Property,
     render_log,
 )
+from mira.records.parts import read_usable_records
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures" / "ompl"
 PARSER = FIXTURES / "_benchmark_statistics.py"

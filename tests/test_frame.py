@@ -22,7 +22,7 @@ from mira.grid.frame import (
     parse_world_poses,
     world_poses_to_cells,
 )
-from mira.grid.io import load_grid
+from mira.grid.map_files import load_grid
 from mira.grid.occupancy import OccupancyGrid
 
 # 3 rows x 5 columns, 0.5 m cells, lower-left corner at (2, -1): x in [2, 4.5), y in [-1, 0.5)

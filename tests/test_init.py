@@ -23,7 +23,7 @@ from _cli import run
 
 from mira.campaign.study import PLACEHOLDER_MAP, TEMPLATE_NAME, data_root
 from mira.errors import InputError
-from mira.workspace import referenced_datasets
+from mira.pipeline import referenced_datasets
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -254,7 +254,7 @@ def test_a_non_editable_install_ships_the_definitions_and_manifests(tmp_path):
     (site,) = prefix.glob("lib/python*/site-packages")
     # run by this interpreter (it has the dependencies), the fresh venv's mira first on the path
     probe = ("import sys, mira; from mira.campaign.study import data_root; "
-             "from mira.workspace import init_study_folder; "
+             "from mira.pipeline import init_study_folder; "
              "print(mira.__file__); print(data_root()); "
              "print(len(init_study_folder(sys.argv[1]).written))")
     out = subprocess.run([sys.executable, "-c", probe, str(tmp_path / "study")], cwd=tmp_path,

@@ -1,4 +1,4 @@
-"""Tests for mira.grid.io: Moving AI, .npy, ROS YAML, PNG/PGM loaders, writers and closures."""
+"""Tests for mira.grid.map_files: Moving AI, .npy, ROS YAML, PNG/PGM loaders, writers, closures."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from _paths import MOVINGAI_DIR
 from PIL import Image
 
 from mira.errors import InputError
-from mira.grid import io
-from mira.grid.io import (
+from mira.grid import map_files as io
+from mira.grid.map_files import (
     SUPPORTED_SUFFIXES,
     closures_path,
     load_closures,

@@ -16,7 +16,7 @@ from mira.campaign import manifest as mf
 from mira.campaign.spec import Design, MapSpec, MissionSpec, Protocol, RunSpec
 from mira.errors import InputError, MissionError
 from mira.grid.families import generate_map
-from mira.grid.io import load_closures, load_grid, save_closures, save_grid
+from mira.grid.map_files import load_closures, load_grid, save_closures, save_grid
 from mira.grid.missions import generate_mission
 from mira.grid.occupancy import OccupancyGrid
 

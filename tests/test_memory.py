@@ -21,7 +21,7 @@ from mira.campaign.spec import MapSpec, Protocol, RunSpec
 from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
 from mira.planners import registry
-from mira.records.io import read_records
+from mira.records.parts import read_records
 from mira.records.schema import HELD_BYTES, MEM_GROWTH, records_dir
 from mira.run import one
 from mira.run.one import MEMORY_METHOD_KEY, METHOD_RSS, METHOD_TRACEMALLOC, run_one

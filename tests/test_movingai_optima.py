@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mira.grid.io import load_grid
+from mira.grid.map_files import load_grid
 from mira.grid.scenarios import check_scenario, published, read_scenario
 from mira.planners.geometry.astar_grid import astar, astar_steps_batch
 

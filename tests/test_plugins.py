@@ -18,17 +18,17 @@ from _cli import run
 from mira.campaign.manifest import load_manifest
 from mira.campaign.spec import RunSpec
 from mira.errors import InputError
-from mira.planners import plugins, registry
-from mira.planners.plugins import KIND_ENTRY, PluginRef
-from mira.run.campaign import run_campaign
-from mira.util.seeding import stable_key
-from mira.workspace import (
+from mira.pipeline import (
     analyze_experiment,
     ensure_manifest,
     freeze_experiment,
     repair_results,
     validate_experiment,
 )
+from mira.planners import plugins, registry
+from mira.planners.plugins import KIND_ENTRY, PluginRef
+from mira.run.campaign import run_campaign
+from mira.util.seeding import stable_key
 
 PLANNER = textwrap.dedent('''
     from dataclasses import dataclass
@@ -202,7 +202,7 @@ def test_definition_errors_name_the_field(study):
 def test_mira_plan_runs_a_module_class(study, capsys):
     (study / "grid_plugin.py").write_text(PLANNER)
     from mira.grid.families import generate_map
-    from mira.grid.io import save_grid
+    from mira.grid.map_files import save_grid
 
     grid = generate_map("rooms", 101).grid
     save_grid(grid, study / "rooms.map")
@@ -297,7 +297,7 @@ def test_a_campaign_of_programs_records_cheats_timeouts_crashes_and_garbage(stud
 
 def test_mira_plan_runs_a_program(study, capsys):
     from mira.grid.families import generate_map
-    from mira.grid.io import save_grid
+    from mira.grid.map_files import save_grid
 
     grid = generate_map("rooms", 101).grid
     save_grid(grid, study / "rooms.map")

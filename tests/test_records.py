@@ -21,7 +21,7 @@ from mira.records.build import (
     strip_event_times,
     utc_now,
 )
-from mira.records.io import part_files, read_frame, read_records, write_part
+from mira.records.parts import part_files, read_frame, read_records, write_part
 from mira.records.schema import (
     CPU_COUNT,
     CPU_WAIT,

@@ -17,7 +17,7 @@ import mira.run.campaign as campaign_mod
 import mira.run.store as store
 from mira.campaign.manifest import load_manifest
 from mira.errors import InputError
-from mira.records.io import part_files, read_records
+from mira.records.parts import part_files, read_records
 from mira.records.schema import records_dir
 from mira.run.backends import available_cpus, cluster_workers, local_workers
 from mira.run.campaign import run_campaign

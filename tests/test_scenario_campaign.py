@@ -17,7 +17,7 @@ from mira.campaign.manifest import deep_problems, load_manifest
 from mira.campaign.spec import SCENARIO_PATTERN
 from mira.errors import InputError
 from mira.grid.scenarios import read_scenario
-from mira.records.io import read_frame
+from mira.records.parts import read_frame
 
 REPO = Path(__file__).resolve().parents[1]
 ROOM = REPO / "data" / "maps" / "movingai" / "room"

@@ -15,9 +15,9 @@ import yaml
 from _cli import run
 
 from mira.campaign.manifest.encode import _manifest_text, _parquet_bytes, _sha256
-from mira.campaign.manifest.schema import MANIFEST_FILE, MAPS_FILE, MISSIONS_FILE, SELF_HASH_KEY
+from mira.campaign.manifest.layout import MANIFEST_FILE, MAPS_FILE, MISSIONS_FILE, SELF_HASH_KEY
 from mira.grid.occupancy import OccupancyGrid
-from mira.records.io import part_files, read_records, write_part
+from mira.records.parts import part_files, read_records, write_part
 from mira.records.schema import records_dir
 
 REPO = Path(__file__).resolve().parents[1]

@@ -3,8 +3,8 @@ every step it needs (so its timings never include a compilation), and a campaign
 warm up only the planners its manifest runs."""
 
 import mira.warmup as W
+from mira.pipeline import ensure_manifest
 from mira.run.one import manifest_planners
-from mira.workspace import ensure_manifest
 
 
 def _fake_steps(monkeypatch, calls: list) -> None:

@@ -17,7 +17,7 @@ import shlex
 from dataclasses import dataclass, field
 from typing import Any
 
-from mira.campaign.checks import _at, _Ctx, _items, _mapping, _show, _unique
+from mira.campaign.field_checks import _at, _Ctx, _items, _mapping, _show, _unique
 from mira.campaign.spec import canonical_overrides
 from mira.planners.parameters import check_value, declared_parameters
 from mira.planners.registry import (

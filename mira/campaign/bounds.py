@@ -1,6 +1,6 @@
 """The allowed range of every numeric field of a definition and every numeric `mira` option.
 
-Each range has one home, `BOUNDS`: the definition checks (`mira.campaign.checks`, fields of
+Each range has one home, `BOUNDS`: the definition checks (`mira.campaign.field_checks`, fields of
 `experiments/*.yaml`) and the command line's option parsers (`mira.cli.common.bounded`) both
 read it, and every message out of range names the range:
 

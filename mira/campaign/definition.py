@@ -6,7 +6,8 @@ list of labelled conditions. `load_definition` reads and validates one without e
 `mira.campaign.expand` turns it into a `Design`. The schema is documented in
 `experiments/README.md`. Every problem is an `InputError` naming the file and the field path
 (`experiments/exp3.yaml: conditions[2].node_ceiling: ...`); the field checks and the YAML
-reader are in `mira.campaign.checks`, the range of every numeric field in `mira.campaign.bounds`.
+reader are in `mira.campaign.field_checks`, the range of every numeric field in
+`mira.campaign.bounds`.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from typing import Any
 
 from mira.campaign.algorithms import AlgorithmEntry, _check_entries, _parse_entries, _with_overrides
 from mira.campaign.bounds import INT64_MAX, bound
-from mira.campaign.checks import (
+from mira.campaign.field_checks import (
     _at,
     _bounded,
     _Ctx,
@@ -183,7 +184,7 @@ def _family_maps(ctx: _Ctx, name: Any, value: Any, where: str,
 
 def _file_map(ctx: _Ctx, value: Any, where: str) -> MapSpec:
     """`path` or `{path, id, family}`: a map file relative to the experiment file."""
-    from mira.grid.io import load_grid
+    from mira.grid.map_files import load_grid
 
     doc = _mapping(ctx, value, where, _FILE_KEYS, ("path",)) if isinstance(value, dict) \
         else {"path": value}
@@ -357,7 +358,7 @@ def _parse_condition(ctx: _Ctx, value: Any, where: str, plan: MissionPlan | Scen
 def _closure_events(ctx: _Ctx, spec: MapSpec, cache: dict[str, frozenset]) -> frozenset:
     """The closure event names of a map (generated once, or read from the file's sidecar)."""
     if spec.map_id not in cache:
-        from mira.grid.io import load_closures
+        from mira.grid.map_files import load_closures
 
         if spec.path is not None:
             events = load_closures(ctx.path.parent / spec.path)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from mira.campaign.checks import _at, _Ctx, _int, _items, _mapping, _show, _text, _unique
+from mira.campaign.field_checks import _at, _Ctx, _int, _items, _mapping, _show, _text, _unique
 from mira.campaign.spec import SCENARIO_PATTERN, MapSpec, MissionSpec
 from mira.grid.scenarios import ScenarioLine, load_scenario, read_scenario, select_lines
 

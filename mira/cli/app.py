@@ -12,7 +12,15 @@ from typing import Annotated
 
 import typer
 
-from mira.cli import campaign, check_planner, init, maps, plan, records_export, report
+from mira.cli import (
+    campaign_commands,
+    check_planner,
+    init,
+    maps,
+    plan,
+    records_export,
+    report,
+)
 from mira.errors import InputError
 
 app = typer.Typer(
@@ -28,14 +36,14 @@ missions_app = typer.Typer(help="Draw ordered inspection missions on a map.",
                            no_args_is_help=True)
 
 COMMANDS = (
-    ("list", campaign.list_cmd),
-    ("freeze", campaign.freeze_cmd),
-    ("validate", campaign.validate_cmd),
-    ("run", campaign.run_cmd),
-    ("analyze", campaign.analyze_cmd),
+    ("list", campaign_commands.list_cmd),
+    ("freeze", campaign_commands.freeze_cmd),
+    ("validate", campaign_commands.validate_cmd),
+    ("run", campaign_commands.run_cmd),
+    ("analyze", campaign_commands.analyze_cmd),
     ("report", report.report_cmd),
     ("paper", report.paper_cmd),
-    ("repair", campaign.repair_cmd),
+    ("repair", campaign_commands.repair_cmd),
     ("export", records_export.export_cmd),
     ("init", init.init_cmd),
     ("algorithms", plan.algorithms),

@@ -1,4 +1,4 @@
-"""`mira init DIR`: a study folder outside the repository (mira.workspace)."""
+"""`mira init DIR`: a study folder outside the repository (mira.pipeline)."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ def init_cmd(
     """Create a study folder: the paper's definitions and frozen manifests, the map files
     they read (data/), a template for your own maps and a README; then run `mira
     run/validate/analyze` inside it."""
-    from mira.workspace import init_study_folder
+    from mira.pipeline import init_study_folder
 
     out = init_study_folder(directory, force=force, has_report=True)
     kept = f", kept {len(out.kept)} existing" if out.kept else ""

@@ -45,7 +45,7 @@ def maps_generate(
     """Generate a seeded map; closure events (gate-closure) go to <out>.closures.json."""
     from mira.campaign.bounds import check_map_size
     from mira.grid.families import generate_map
-    from mira.grid.io import closures_path, save_closures, save_grid
+    from mira.grid.map_files import closures_path, save_closures, save_grid
 
     require_suffix(out, (".npy", ".map"), "--out")
     check_map_size(height, width, allow_large)
@@ -60,7 +60,7 @@ def maps_generate(
 
 def maps_info(map_path: MapArg, as_json: JsonOpt = False) -> None:
     """Size, free fraction and 4-connected free components of a map."""
-    from mira.grid.io import load_grid
+    from mira.grid.map_files import load_grid
     from mira.grid.summary import map_info
 
     info = map_info(load_grid(map_path))
@@ -77,7 +77,7 @@ def maps_show(
         help='Ordered poses "r,c;r,c;...", drawn numbered in visit order.')] = None,
 ) -> None:
     """Draw a map (obstacles, closure cells if any, poses in visit order) as PNG."""
-    from mira.grid.io import load_closures, load_grid
+    from mira.grid.map_files import load_closures, load_grid
     from mira.grid.missions import check_in_bounds, parse_poses
     from mira.plotting import plot_map
 
@@ -107,7 +107,7 @@ def missions_generate(
 ) -> None:
     """Draw an ordered mission (deployment pose + targets) and print it as --poses text."""
     from mira.grid.families import closure_keep_out
-    from mira.grid.io import load_closures, load_grid
+    from mira.grid.map_files import load_closures, load_grid
     from mira.grid.missions import format_poses, generate_mission
 
     grid = load_grid(map_path)
@@ -133,7 +133,7 @@ def maps_export(
 ) -> None:
     """Write every map of an experiment's manifest as a Moving AI .map file."""
     from mira.campaign.manifest import export_maps
-    from mira.workspace import ensure_manifest
+    from mira.pipeline import ensure_manifest
 
     written = export_maps(ensure_manifest(experiment, experiments_dir, manifests_dir), out)
     typer.echo(f"wrote {len(written)} files to {out}/")

@@ -154,7 +154,7 @@ def verify(
 ) -> None:
     """Independently validate a paths file from any planner. Exit 0 valid, 1 invalid."""
     from mira.evaluate.plan_request import map_frame
-    from mira.grid.io import load_grid
+    from mira.grid.map_files import load_grid
     from mira.validate.validator import validate_mission
     from mira.validate.world_paths import read_paths_in_frame
 

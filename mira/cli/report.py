@@ -35,7 +35,7 @@ def report_cmd(
 ) -> None:
     """Analyse EXP (as `mira analyze`) and write one self-contained HTML report: title, record
     counts, validation state, every table and figure, paper vs ours, and provenance."""
-    from mira.workspace import analyze_experiment
+    from mira.pipeline import analyze_experiment
 
     if out is not None and out.is_dir():
         raise InputError(f"--out {out}: is a folder, not a file")
@@ -61,7 +61,7 @@ def paper_cmd(
 ) -> None:
     """Run, validate, analyse and report every campaign of the paper (resuming what is
     recorded), then write results/index.html linking the nine reports."""
-    from mira.workspace import PAPER_EXPERIMENTS, run_paper
+    from mira.pipeline import PAPER_EXPERIMENTS, run_paper
 
     names = ([e.strip() for e in experiments.split(",") if e.strip()] if experiments
              else list(PAPER_EXPERIMENTS))

@@ -27,7 +27,7 @@ from mira.grid.frame import (
     world_points,
     world_poses_to_cells,
 )
-from mira.grid.io import closures_path, load_closures, load_grid
+from mira.grid.map_files import closures_path, load_closures, load_grid
 from mira.grid.missions import check_poses, format_poses, parse_poses
 from mira.grid.occupancy import OccupancyGrid
 from mira.planners.base import MapUpdate

@@ -302,7 +302,7 @@ def export_ompl(experiment: str, manifests_dir: Path, results_dir: Path,
     """Export a frozen experiment's records as OMPL benchmark logs (default folder
     results/<exp>/ompl/). InputError for an unknown experiment or one without records."""
     from mira.campaign.manifest import MANIFEST_FILE, load_manifest
-    from mira.records.io import read_records, results_layout_problem
+    from mira.records.parts import read_records, results_layout_problem
     from mira.records.schema import records_dir
 
     name = Path(experiment).stem

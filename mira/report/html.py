@@ -12,7 +12,7 @@ import pandas as pd
 from mira.analysis.tables import Table, formatted
 from mira.report.compare import RULE_TEXT, is_comparison, marks
 from mira.report.model import ReportInputs
-from mira.report.provenance import provenance_rows
+from mira.report.provenance_section import provenance_rows
 
 MIME = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg",
         ".gif": "image/gif", ".svg": "image/svg+xml"}

@@ -46,7 +46,7 @@ from typing import TYPE_CHECKING, Any
 from mira.campaign.spec import RunSpec
 from mira.errors import InputError
 from mira.planners.base import STATUS_ERROR
-from mira.records.io import require_usable_results
+from mira.records.parts import require_usable_results
 from mira.run.backends import Pool, parallel_backend
 from mira.run.one import check_plugins, failed_record
 from mira.run.progress import Progress

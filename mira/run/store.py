@@ -33,7 +33,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from mira.errors import InputError
-from mira.records.io import PART_WRITE_OPTIONS, part_files, write_part
+from mira.records.parts import PART_WRITE_OPTIONS, part_files, write_part
 from mira.records.schema import records_dir
 from mira.util.atomic import write_atomic
 

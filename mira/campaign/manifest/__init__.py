@@ -30,8 +30,7 @@ Imports `mira.grid`, `mira.util`, `mira.errors` and `mira.campaign.spec` only.
 from mira.campaign.manifest.deep import deep_problems
 from mira.campaign.manifest.export import export_maps
 from mira.campaign.manifest.freezing import freeze
-from mira.campaign.manifest.load import check_manifest, load_manifest
-from mira.campaign.manifest.schema import (
+from mira.campaign.manifest.layout import (
     COMPRESSION,
     COMPRESSION_LEVEL,
     COUNT,
@@ -76,6 +75,7 @@ from mira.campaign.manifest.schema import (
     Manifest,
     Problem,
 )
+from mira.campaign.manifest.load import check_manifest, load_manifest
 
 __all__ = [
     "COMPRESSION", "COMPRESSION_LEVEL", "COUNT", "DESIGN", "DUPLICATE", "ERROR", "FORMAT_VERSION",

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from mira.campaign.manifest.freezing import _build_map, _draw_mission
-from mira.campaign.manifest.schema import (
+from mira.campaign.manifest.layout import (
     MAPS_FILE,
     MISSIONS_FILE,
     REGENERATED,

@@ -18,7 +18,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import yaml
 
-from mira.campaign.manifest.schema import (
+from mira.campaign.manifest.layout import (
     COMPRESSION,
     COMPRESSION_LEVEL,
     FORMAT_VERSION,

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mira.campaign.manifest.schema import Manifest
+from mira.campaign.manifest.layout import Manifest
 from mira.errors import InputError
-from mira.grid.io import closures_path, save_closures, save_grid
+from mira.grid.map_files import closures_path, save_closures, save_grid
 
 
 def export_maps(manifest: Manifest, out_dir: Path) -> list[Path]:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mira.campaign.manifest.checks import _content_problems, _few
+from mira.campaign.manifest.content_checks import _content_problems, _few
 from mira.campaign.manifest.encode import (
     _manifest_doc,
     _manifest_text,
@@ -19,8 +19,7 @@ from mira.campaign.manifest.encode import (
     _runs_table,
     _sha256,
 )
-from mira.campaign.manifest.read import _decode
-from mira.campaign.manifest.schema import (
+from mira.campaign.manifest.layout import (
     ERROR,
     MANIFEST_FILE,
     MAPS_FILE,
@@ -29,10 +28,11 @@ from mira.campaign.manifest.schema import (
     FrozenMap,
     FrozenMission,
 )
+from mira.campaign.manifest.read import _decode
 from mira.campaign.spec import Design, MapSpec, MissionSpec
 from mira.errors import InputError
 from mira.grid.families import closure_keep_out, generate_map
-from mira.grid.io import load_closures, load_grid
+from mira.grid.map_files import load_closures, load_grid
 from mira.grid.missions import generate_mission
 from mira.grid.occupancy import OccupancyGrid
 from mira.util.atomic import write_atomic, write_text_atomic

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mira.campaign.manifest.checks import _content_problems
+from mira.campaign.manifest.content_checks import _content_problems
+from mira.campaign.manifest.layout import SCHEMAS, Manifest, Problem
 from mira.campaign.manifest.read import (
     _decode,
     _Fatal,
@@ -16,7 +17,6 @@ from mira.campaign.manifest.read import (
     _read_doc,
     _read_tables,
 )
-from mira.campaign.manifest.schema import SCHEMAS, Manifest, Problem
 from mira.campaign.spec import Design
 
 

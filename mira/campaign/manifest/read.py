@@ -19,7 +19,7 @@ import pyarrow.parquet as pq
 import yaml
 
 from mira.campaign.manifest.encode import _sha256
-from mira.campaign.manifest.schema import (
+from mira.campaign.manifest.layout import (
     ERROR,
     GRID_DIGEST,
     HASH_MISMATCH,

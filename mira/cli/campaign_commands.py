@@ -40,7 +40,7 @@ def freeze_cmd(experiment: ExpArg, experiments_dir: ExperimentsDirOpt = EXPERIME
                manifests_dir: ManifestsDirOpt = MANIFESTS_DIR) -> None:
     """Freeze an experiment: build its maps and missions and write a hashed manifest."""
     from mira.campaign.manifest import load_manifest
-    from mira.workspace import freeze_experiment
+    from mira.pipeline import freeze_experiment
 
     out = freeze_experiment(experiment, experiments_dir, manifests_dir)
     m = load_manifest(out)
@@ -59,7 +59,7 @@ def validate_cmd(
     results_dir: ResultsDirOpt = RESULTS_DIR,
 ) -> None:
     """Check a frozen manifest (and its results, if any). Exit 0 clean, 1 problems found."""
-    from mira.workspace import validate_experiment
+    from mira.pipeline import validate_experiment
 
     v = validate_experiment(experiment, experiments_dir, manifests_dir, results_dir, deep=deep)
     for msg in v.warnings:
@@ -105,9 +105,9 @@ def run_cmd(
 
     SIGTERM, like Ctrl-C, writes the records already computed before exiting (code 143)."""
     from mira.campaign.definition import experiment_path
+    from mira.pipeline import ensure_manifest
     from mira.run.campaign import SIGTERM_EXIT_CODE, RunTerminated, run_campaign
     from mira.run.store import check_results_folder
-    from mira.workspace import ensure_manifest
 
     if backend not in ("loky", "dask"):
         raise InputError(f"--backend {backend}: choose loky or dask")
@@ -148,7 +148,7 @@ def analyze_cmd(
         "and figure is still written).")] = False,
 ) -> None:
     """Tables and figures of an experiment's records (results/EXP/tables, figures)."""
-    from mira.workspace import analyze_experiment
+    from mira.pipeline import analyze_experiment
 
     result = analyze_experiment(experiment, experiments_dir, manifests_dir, results_dir,
                                 resamples=resamples, seed=seed,
@@ -162,7 +162,7 @@ def repair_cmd(experiment: ExpArg, results_dir: ResultsDirOpt = RESULTS_DIR,
     of run keys the frozen manifest no longer has (e.g. a plug-in's previous version) into
     results/EXP/superseded/ (kept, never deleted; readable parts untouched), so `mira run EXP`
     resumes and reruns their keys."""
-    from mira.workspace import repair_results
+    from mira.pipeline import repair_results
 
     rep = repair_results(experiment, results_dir, manifests_dir)
     for src, dest, why in rep.moved:

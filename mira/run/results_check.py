@@ -29,7 +29,7 @@ from mira.errors import InputError
 from mira.evaluate.mission import map_versions, validate_by_map_version
 from mira.evaluate.reference import reference_legs
 from mira.planners.base import STATUS_ERROR, STATUS_OK, STATUSES
-from mira.records.io import (
+from mira.records.parts import (
     UnreadablePart,
     part_columns,
     part_files,

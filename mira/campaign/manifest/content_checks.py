@@ -14,8 +14,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from mira.campaign.manifest.encode import _canonical_json, _summary
-from mira.campaign.manifest.read import _Contents, _protocol
-from mira.campaign.manifest.schema import (
+from mira.campaign.manifest.layout import (
     COUNT,
     DESIGN,
     DUPLICATE,
@@ -39,6 +38,7 @@ from mira.campaign.manifest.schema import (
     FrozenMap,
     Problem,
 )
+from mira.campaign.manifest.read import _Contents, _protocol
 from mira.campaign.spec import Design, MapSpec, MissionSpec
 
 

@@ -79,7 +79,7 @@ def validate_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR
     from mira.campaign.manifest import deep_problems
     from mira.errors import InputError
     from mira.records.schema import records_dir
-    from mira.run.checks import check_results
+    from mira.run.results_check import check_results
 
     if Path(results_dir).exists() and not Path(results_dir).is_dir():
         raise InputError(f"--results-dir {results_dir}: is a file, not a folder")
@@ -113,7 +113,7 @@ def analyze_experiment(experiment: str, experiments_dir: Path = EXPERIMENTS_DIR,
     from mira.analysis.analyze import analyze
     from mira.campaign.definition import load_definition
     from mira.errors import InputError
-    from mira.records.io import read_usable_records
+    from mira.records.parts import read_usable_records
     from mira.records.schema import records_dir
 
     path = experiment_path(experiment, experiments_dir)
@@ -219,7 +219,7 @@ def repair_results(experiment: str, results_dir: Path = RESULTS_DIR,
     parts untouched), under the run lock, so `mira run` can resume and rerun their keys.
     InputError when a results path is a file."""
     from mira.errors import InputError
-    from mira.records.io import (
+    from mira.records.parts import (
         part_files,
         quarantine_dir,
         quarantine_parts,
