@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from mira.analysis.analyze import analyze
-from mira.analysis.scenarios import ORDER, scenario_records
+from mira.analysis.scenario_buckets import ORDER, scenario_records
 from mira.campaign.spec import Protocol, RunSpec
 from mira.errors import InputError
 from mira.util.protocol import par2

@@ -21,7 +21,7 @@ from _cli import run
 
 from mira.analysis.tables import Table
 from mira.report import ReportInputs, render_report
-from mira.report.compare import row_mark
+from mira.report.large_differences import row_mark
 
 REPO = Path(__file__).resolve().parents[1]
 BROWSER_ENV = "MIRA_BROWSER"

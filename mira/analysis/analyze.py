@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from mira.analysis.compare import analyze_compare
-from mira.analysis.scenarios import analyze_scenarios
+from mira.analysis.scenario_buckets import analyze_scenarios
 from mira.analysis.settings import Settings
 from mira.analysis.tables import RecordCounter, Table, load_note, to_text, write_table
 from mira.errors import InputError

@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 
 from mira.analysis.tables import Table, formatted
-from mira.report.compare import RULE_TEXT, is_comparison, marks
+from mira.report.large_differences import RULE_TEXT, is_comparison, marks
 from mira.report.model import ReportInputs
 from mira.report.provenance_section import provenance_rows
 
