@@ -17,9 +17,9 @@ Parquet is written with explicit schemas, zstd, no pandas metadata and no timest
 freezing the same design twice gives byte-identical files. Every file is written atomically,
 `manifest.yaml` after the tables: a directory without it is "not frozen".
 
-Modules: `schema` (versions, file names, problem kinds, Arrow schemas, the public types),
+Modules: `layout` (versions, file names, problem kinds, Arrow schemas, the public types),
 `encode` (tables, Parquet bytes, manifest.yaml text, hashes), `read` (reading, verifying and
-decoding a directory), `checks` (the content checks), `load` (`load_manifest`,
+decoding a directory), `content_checks` (the content checks), `load` (`load_manifest`,
 `check_manifest`), `freeze`, `deep` (`deep_problems`: every map and mission rebuilt from its
 spec and compared, for `mira validate --deep`) and `export` (`export_maps`). This package
 re-exports their public names.
