@@ -20,6 +20,7 @@ from mira.evaluate.conformance import (
     RULES,
     assert_rule,
     check_planner,
+    conformance_ids,
     conformance_params,
     tiny_grid,
 )
@@ -36,16 +37,19 @@ PROGRAM = f"python3 {EXAMPLES / 'straight_line_planner.py'}"
 TARGETS = [*REGISTRY, *(name for name in entry_points() if HAVE_OMPL or
                         not name.startswith("ompl-"))]
 CASES = [p for name in TARGETS for p in conformance_params(name)]
-EXAMPLE_CASES = [*conformance_params(f"{EXAMPLES / 'python_planner.py'}:DirectPlanner"),
-                 *conformance_params(None, PROGRAM)]
+CASE_IDS = [i for name in TARGETS for i in conformance_ids(name)]
+EXAMPLE = f"{EXAMPLES / 'python_planner.py'}:DirectPlanner"
+EXAMPLE_CASES = [*conformance_params(EXAMPLE), *conformance_params(None, PROGRAM)]
+EXAMPLE_IDS = [*conformance_ids(EXAMPLE), *conformance_ids(None, PROGRAM)]
 
 
-@pytest.mark.parametrize(("target", "command", "profile", "rule"), CASES)
+@pytest.mark.parametrize(("target", "command", "profile", "rule"), CASES, ids=CASE_IDS)
 def test_every_registered_planner_conforms(target, command, profile, rule):
     assert_rule(target, command, profile, rule)
 
 
-@pytest.mark.parametrize(("target", "command", "profile", "rule"), EXAMPLE_CASES)
+@pytest.mark.parametrize(("target", "command", "profile", "rule"), EXAMPLE_CASES,
+                         ids=EXAMPLE_IDS)
 def test_the_example_plugins_conform(target, command, profile, rule):
     assert_rule(target, command, profile, rule)
 

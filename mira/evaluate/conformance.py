@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import time
+import unittest
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -336,26 +337,30 @@ def check_planner(target: str, command: str | None = None, profiles: Sequence[st
     return out
 
 
-def conformance_params(target: str, command: str | None = None,
-                       base_dir: Path | str = ".") -> list:
-    """pytest parameters (target, command, profile, rule), one per profile and rule, for
-    `@pytest.mark.parametrize(("target", "command", "profile", "rule"), ...)` + `assert_rule`."""
-    import pytest
-
+def conformance_params(target: str | None, command: str | None = None,
+                       base_dir: Path | str = ".") -> list[tuple]:
+    """(target, command, profile, rule), one per profile and rule, for
+    `@pytest.mark.parametrize(("target", "command", "profile", "rule"), ..., ids=...)` with
+    `conformance_ids` and `assert_rule` (no pytest import here: the kit ships without it)."""
     spec = planner_spec(target, command, base_dir)
-    return [pytest.param(target, command, profile, rule, id=f"{spec.name}/{profile}/{rule}")
-            for profile in spec.profiles for rule in RULES]
+    return [(target, command, profile, rule) for profile in spec.profiles for rule in RULES]
+
+
+def conformance_ids(target: str | None, command: str | None = None,
+                    base_dir: Path | str = ".") -> list[str]:
+    """Test ids for `conformance_params`: algorithm/profile/rule."""
+    spec = planner_spec(target, command, base_dir)
+    return [f"{spec.name}/{profile}/{rule}" for profile in spec.profiles for rule in RULES]
 
 
 _SUBJECTS: dict[tuple, Subject] = {}
 
 
-def assert_rule(target: str, command: str | None, profile: str, rule: str,
+def assert_rule(target: str | None, command: str | None, profile: str, rule: str,
                 base_dir: Path | str = ".") -> None:
-    """One rule as a test: AssertionError with the reason on failure, pytest's skip on a skip
-    (runs shared between the rules of one profile)."""
-    import pytest
-
+    """One rule as a test: AssertionError with the reason on failure, a skip (unittest's
+    SkipTest, which pytest reports as skipped) when it does not apply; runs are shared between
+    the rules of one profile."""
     key = (target, command, profile, str(base_dir))
     sub = _SUBJECTS.get(key)
     if sub is None:
@@ -364,5 +369,5 @@ def assert_rule(target: str, command: str | None, profile: str, rule: str,
         sub = _SUBJECTS[key] = Subject(spec, profile)
     res = run_rule(sub, rule)
     if res.outcome == SKIP:
-        pytest.skip(res.reason)
+        raise unittest.SkipTest(res.reason)
     assert res.passed, f"{rule} ({profile}): {res.reason}"
