@@ -111,6 +111,13 @@ class Side:
     out: Path
 
     @property
+    def blind_provenance(self) -> bool:
+        """This tree's provenance cannot see its own checkout (mira/util/provenance.py before
+        the 2026-12-21 fix looked for it at mira/), so its records carry no git_commit."""
+        path = self.tree / "mira" / "util" / "provenance.py"
+        return path.is_file() and "Path(__file__).resolve().parent.parent)" in path.read_text()
+
+    @property
     def manifests(self) -> Path:
         """This side's temporary manifests folder."""
         return self.out / "manifests"
@@ -245,6 +252,11 @@ def compare_records(base: Side, current: Side, campaign: str, excluded: frozense
         if rows != len(recs):
             out.add(f"{label}: {rows - len(recs)} duplicate run keys")
     wrong = {r.get("git_commit") for r in a.values()} - {base_commit}
+    if wrong == {None} and base.blind_provenance:
+        print(f"note: {campaign}: the base records carry no git_commit (the base revision's "
+              "provenance looked for its checkout one folder too deep, fixed on 2026-12-21); "
+              "the bootstrap's check that every mira module came from the base tree stands")
+        wrong = set()
     if wrong:
         raise SetupError(f"{campaign}: base records carry git_commit {sorted(map(str, wrong))}, "
                          f"not the base commit {base_commit}: the base code did not run")

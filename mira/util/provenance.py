@@ -44,7 +44,7 @@ def git_state(root: Path | None = None) -> tuple[str | None, bool | None]:
     Dirty means tracked files differ from the commit (untracked files are ignored). A git
     repository that merely contains an installed copy (a venv inside some repo) does not count.
     """
-    root = (root or Path(__file__).resolve().parent.parent).resolve()
+    root = (root or Path(__file__).resolve().parents[2]).resolve()  # mira/util/ -> checkout
     top = _git(root, "rev-parse", "--show-toplevel")
     if top is None or Path(top.strip()).resolve() != root:
         return None, None
