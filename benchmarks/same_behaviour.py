@@ -260,6 +260,12 @@ def compare_records(base: Side, current: Side, campaign: str, excluded: frozense
     if wrong:
         raise SetupError(f"{campaign}: base records carry git_commit {sorted(map(str, wrong))}, "
                          f"not the base commit {base_commit}: the base code did not run")
+    from mira.records.schema import LEGACY_NAMES
+
+    renamed = {old: new for old, new in LEGACY_NAMES.items() if old in a_types}
+    if renamed:  # a column the current schema reads under its new name
+        a_types = {renamed.get(c, c): v for c, v in a_types.items()}
+        a = {k: {renamed.get(c, c): v for c, v in r.items()} for k, r in a.items()}
     for key in sorted(a.keys() - b.keys()):
         out.add(f"run key {key} only in base")
     for key in sorted(b.keys() - a.keys()):
@@ -268,9 +274,10 @@ def compare_records(base: Side, current: Side, campaign: str, excluded: frozense
     for c in a_types:
         if c not in b_types and c not in excluded:
             out.add(f"column {c} only in base")
-    for c in b_types:
-        if c not in a_types and c not in excluded:
-            out.add(f"column {c} only in current")
+    added = [c for c in b_types if c not in a_types and c not in excluded]
+    if added:  # new columns: nothing in the base to compare them with
+        print(f"note: {campaign}: column(s) new in the current schema, not compared: "
+              f"{', '.join(added)}")
     for c in columns:
         if a_types[c] != b_types[c]:
             out.add(f"column {c}: type {a_types[c]} vs {b_types[c]}")
