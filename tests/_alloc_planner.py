@@ -1,4 +1,4 @@
-"""A plug-in planner that allocates known amounts, for the memory tests (tests/test_memory.py).
+"""A plug-in planner that allocates known amounts, for the memory tests (tests/run/test_memory.py).
 
 During the call it allocates and touches `churn_mib` MiB and frees it again; its result keeps
 `held_mib` MiB (float64 ones) under `artifacts`, with a view and a second reference of that

@@ -29,7 +29,7 @@ ALL = "all"
 EXACT_TOL = 1e-5
 """Relative deviation of A*'s grid path from the published optimum still called equal: the
 HOG single-agent files print the optimum to 6 significant digits (the MAPF files to 8
-decimals); tests/test_movingai_optima.py checks every line's printed digits exactly."""
+decimals); tests/grid/test_movingai_optima.py checks every line's printed digits exactly."""
 
 
 def scenario_records(records: pd.DataFrame) -> pd.DataFrame:

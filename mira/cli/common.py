@@ -66,7 +66,7 @@ def bounded(option: str, limits: Limits | None = None) -> Callable[[Any], int | 
         return check_option(option, text, limits)
 
     parse.__name__ = f"bounded({option})"
-    parse.option, parse.limits = option, limits  # read by tests/test_bounds.py
+    parse.option, parse.limits = option, limits  # read by tests/campaign/test_bounds.py
     return parse
 
 

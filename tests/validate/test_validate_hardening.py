@@ -20,7 +20,7 @@ from mira.grid.occupancy import OccupancyGrid
 from mira.records.parts import part_files, read_records, write_part
 from mira.records.schema import records_dir
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 EXP = "smoke"
 KINDS = ("truncated", "zero-byte", "flipped-byte", "foreign")
 

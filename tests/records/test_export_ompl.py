@@ -29,7 +29,7 @@ from mira.records.ompl_log import (
 )
 from mira.records.parts import read_usable_records
 
-FIXTURES = Path(__file__).resolve().parent / "fixtures" / "ompl"
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "ompl"
 PARSER = FIXTURES / "_benchmark_statistics.py"
 PARSER_SHA256 = "f1f4e65f6ed4042d62e8df2106bf437db855c0b813bbf04519bce2b405b532e1"
 OMPL_LOG = FIXTURES / "ompl-2.0.1-rrtconnect-prm.log"

@@ -27,7 +27,7 @@ from mira.evaluate.conformance import (
 from mira.planners.registry import REGISTRY, entry_points
 from mira.validate.validator import validate_mission
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 OMPL_ADAPTERS = ("ompl-prm", "ompl-prm-star", "ompl-rrt-connect", "ompl-rrt-star",
                  "ompl-bit-star")

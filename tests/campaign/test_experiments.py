@@ -17,7 +17,7 @@ from mira.errors import InputError
 from mira.grid.map_files import save_grid
 from mira.grid.occupancy import OccupancyGrid
 
-EXP_DIR = Path(__file__).resolve().parents[1] / "experiments"
+EXP_DIR = Path(__file__).resolve().parents[2] / "experiments"
 
 COUNTS = {  # name: (run keys, expected records)
     "exp1": (50_400, 50_400),

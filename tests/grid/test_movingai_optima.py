@@ -29,7 +29,7 @@ from mira.grid.map_files import load_grid
 from mira.grid.scenarios import check_scenario, published, read_scenario
 from mira.planners.geometry.astar_grid import astar, astar_steps_batch
 
-DATA = Path(__file__).resolve().parents[1] / "data" / "maps" / "movingai"
+DATA = Path(__file__).resolve().parents[2] / "data" / "maps" / "movingai"
 SCENARIOS = sorted(DATA.glob("*/*.scen"))
 TOL = 1e-6
 SPOT_CHECKS = 20

@@ -263,7 +263,7 @@ MISBEHAVING = textwrap.dedent('''
 def test_a_campaign_of_programs_records_cheats_timeouts_crashes_and_garbage(study):
     folder = study / "experiments"
     (folder / "fake.py").write_text(MISBEHAVING)
-    example = Path(__file__).resolve().parents[1] / "examples" / "straight_line_planner.py"
+    example = Path(__file__).resolve().parents[2] / "examples" / "straight_line_planner.py"
     py = json.dumps(sys.executable)
     entries = "\n".join(
         f"      - {{name: {name}, command: [{py}, {json.dumps(arg)}{extra}]}}"
@@ -301,7 +301,7 @@ def test_mira_plan_runs_a_program(study, capsys):
 
     grid = generate_map("rooms", 101).grid
     save_grid(grid, study / "rooms.map")
-    example = Path(__file__).resolve().parents[1] / "examples" / "straight_line_planner.py"
+    example = Path(__file__).resolve().parents[2] / "examples" / "straight_line_planner.py"
     code, out, err = run(["plan", study / "rooms.map", "--poses", "10,10;10,12", "--command",
                           f"{sys.executable} {example}", "--json"], capsys)
     assert code == 0, err
@@ -412,7 +412,7 @@ def test_an_overrun_is_a_timeout_for_every_kind_of_planner(study, monkeypatch):
         return result
 
     monkeypatch.setattr(PlanningCall, "__call__", late)
-    example = Path(__file__).resolve().parents[1] / "examples" / "straight_line_planner.py"
+    example = Path(__file__).resolve().parents[2] / "examples" / "straight_line_planner.py"
     entries = ["      - prm",                                    # built-in
                '      - {name: grid, entry: "grid_plugin:GridPlanner"}',   # Python plug-in
                f"      - {{name: straight, command: [{json.dumps(sys.executable)}, "

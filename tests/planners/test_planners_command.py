@@ -25,7 +25,7 @@ from mira.planners.command import CommandPlanner, PlannerProgramError, grace_s
 from mira.util.protocol import REASON_DEADLINE, STATUS_FAILED, STATUS_OK, STATUS_TIMEOUT
 from mira.validate.validator import segment_cells, validate_mission
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "straight_line_planner.py"
 THROUGH_GAP = np.array([[2, 2], [13, 17]], dtype=np.int64)
 """One leg whose straight segment passes the wall's gap (rows 6-9 at column 10)."""

@@ -23,7 +23,7 @@ from mira.analysis.tables import Table
 from mira.report import ReportInputs, render_report
 from mira.report.large_differences import row_mark
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 BROWSER_ENV = "MIRA_BROWSER"
 REQUIRE_ENV = "MIRA_REQUIRE_BROWSER"
 PATH_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable",

@@ -26,8 +26,9 @@ from mira.records.schema import HELD_BYTES, MEM_GROWTH, records_dir
 from mira.run import one
 from mira.run.one import MEMORY_METHOD_KEY, METHOD_RSS, METHOD_TRACEMALLOC, run_one
 
-REPO = Path(__file__).resolve().parents[1]
-TESTS = Path(__file__).resolve().parent
+REPO = Path(__file__).resolve().parents[2]
+TESTS = Path(__file__).resolve().parents[1]
+HERE = Path(__file__).resolve().parent
 METHODS = {METHOD_RSS, METHOD_TRACEMALLOC}
 MIB = 2**20
 ROADMAP_PLANNERS = {"mira-prm", "prm", "prm-star", "le-hg-prm"}
@@ -89,7 +90,7 @@ def test_large_map_shows_more_memory_than_a_tiny_one(probe: str) -> None:
     disable = "mira.run.one.CLEAR_REFS = '/nonexistent/clear_refs'" if probe == "fallback" else ""
     script = textwrap.dedent(f"""
         import json, sys
-        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        sys.path[:0] = [{str(HERE)!r}, {str(TESTS)!r}]
         import mira.run.one
         {disable}
         from test_memory import one_run
@@ -162,7 +163,7 @@ def test_memory_growth_of_a_planner_that_allocates_a_known_amount(probe: str) ->
     disable = "mira.run.one.CLEAR_REFS = '/nonexistent/clear_refs'" if probe == "fallback" else ""
     script = textwrap.dedent(f"""
         import json, sys
-        sys.path.insert(0, {str(TESTS)!r})
+        sys.path[:0] = [{str(HERE)!r}, {str(TESTS)!r}]
         import mira.run.one
         {disable}
         from test_memory import alloc_run

@@ -29,7 +29,7 @@ from mira.campaign.spec import LIMITS
 from mira.cli.app import app
 from mira.errors import InputError
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 MAZE = REPO / "data" / "maps" / "movingai" / "maze"
 
 SETTINGS = settings(max_examples=30, deadline=None, derandomize=True,

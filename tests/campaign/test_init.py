@@ -25,7 +25,7 @@ from mira.campaign.study import PLACEHOLDER_MAP, TEMPLATE_NAME, data_root
 from mira.errors import InputError
 from mira.pipeline import referenced_datasets
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 COPY_IGNORE = shutil.ignore_patterns(".git", ".venv", "results", "build", "dist", "*.egg-info",
                                      "__pycache__", "*.pyc", "*.nbi", "*.nbc", ".pytest_cache",

@@ -19,7 +19,7 @@ from mira.errors import InputError
 from mira.grid.scenarios import read_scenario
 from mira.records.parts import read_frame
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ROOM = REPO / "data" / "maps" / "movingai" / "room"
 
 

@@ -20,7 +20,7 @@ from mira.analysis.analyze import analyze, method_labels
 from mira.campaign.spec import Protocol, RunSpec
 from mira.util.protocol import par2
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 FAMILIES = ("maze", "room")
 METHODS = (("mira-prm", "default"), ("mira-prm", "anytime"), ("prm", "default"),
            ("prm-star", "default"), ("le-hg-prm", "default"))

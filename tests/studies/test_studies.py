@@ -13,7 +13,7 @@ import pytest
 from mira.analysis import analyze as A
 from mira.errors import InputError
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 PAPER = ("exp1", "exp2", "exp3", "exp4", "exp5", "exp6", "exp7", "exp8", "exp9", "movingai")
 
 
