@@ -11,21 +11,31 @@ Resume: keys already recorded are skipped. Retry (`retry_errors`): before rerunn
 atomic); the new rows go into new parts. At no moment does a key exist twice: a crash after
 the removal leaves those keys missing, and the next resume runs them like any other.
 
-Fan-out: joblib `Parallel(return_as="generator_unordered", batch_size=1)` over tasks of one
-run each (`mira.run.tasks`), so a record reaches the runner as soon as it is computed; the
-part store writes it within about 4 s (`mira.run.store.PartWriter`). Workers: at most the
-CPUs available and the runs pending (`mira.run.backends`).
+Fan-out: joblib `Parallel(return_as="generator_unordered", batch_size=1)` over tasks of
+many runs (`mira.run.tasks`): one process round trip per chunk, not per run. Chunks are sized
+as joblib pulls them (`ChunkSizer`): runs of one map, in order, until their estimated time
+reaches CHUNK_TARGET_S (0.5 s; less near the end, so the workers finish together), at most
+MAX_CHUNK_RUNS; a run's estimate is the median recent time of its (algorithm, profile) in the
+workers, and a kind not measured yet goes alone (so the first records, the rate and the ETA
+come at once). Each task carries a budget (at most CHUNK_BUDGET_S, 1 s): its worker starts no
+run after it and hands back the runs it did not start, which go to the front of the queue.
+So a record reaches the runner at most CHUNK_BUDGET_S plus one run (the run then going on in
+its worker) after its own run finished, and the part store writes it within
+FLUSH_INTERVAL_S + FLUSH_TICK_S (3.25 s) of that (`mira.run.store.PartWriter`): on disk
+within about 4.25 s plus one run of being done. Workers: at most the CPUs available and the
+runs pending (`mira.run.backends`). `chunk_size` fixes the runs per task instead (no budget).
 
 Interrupts: Ctrl-C (KeyboardInterrupt) and SIGTERM (`RunTerminated`, a KeyboardInterrupt the
-CLI turns into exit code 143) flush what already arrived; only runs in flight are lost (they
-rerun on resume). A SIGKILL of the runner loses the unwritten buffer (under 5 s, under 50
-records); its workers notice their parent is gone and exit; a temp file it leaves is removed
-by the next run.
+CLI turns into exit code 143) flush what already arrived; only runs in flight are lost (the
+chunks the workers were running: they rerun on resume). A SIGKILL of the runner loses the
+unwritten buffer (under 3.25 s of records, under 1000 records); its workers notice their
+parent is gone and exit; a temp file it leaves is removed by the next run.
 
 A worker that dies (a crash, the OOM killer, a kill): the pool is restarted and the runs
-that were not handed out go on; the runs that were in flight are rerun at the end, one at a
-time, each alone in a worker: a run whose worker dies again becomes an `error` record
-(failure_reason names the worker death), the others get their normal records.
+that were not handed out go on; the runs that were in flight (the whole chunk of each
+running task, at most MAX_CHUNK_RUNS each) are rerun at the end, one at a time, each alone
+in a worker: a run whose worker dies again becomes an `error` record (failure_reason names
+the worker death), the others get their normal records.
 """
 
 from __future__ import annotations
@@ -38,6 +48,7 @@ import tempfile
 import threading
 import time
 import warnings
+from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,7 +71,7 @@ from mira.run.store import (
     remove_stale_temps,
     scan_keys,
 )
-from mira.run.tasks import TaskFactory, run_task
+from mira.run.tasks import ChunkSizer, TaskFactory, TaskResult, clear_contexts, run_task
 from mira.warmup import CLAIMS_ENV
 
 if TYPE_CHECKING:
@@ -181,12 +192,15 @@ def worker_death(exc: BaseException) -> str | None:
 
 
 class _Round:
-    """The tasks of one pool pass, handed out lazily (joblib pulls them as workers free up);
-    remembers which runs were handed out and which came back."""
+    """The tasks of one pool pass, handed out lazily (joblib pulls them as workers free up,
+    each sized by `sizer` when it is pulled); remembers which runs were handed out and which
+    came back, and takes back the runs a task's budget left (`TaskResult.left`) for a later
+    task."""
 
-    def __init__(self, factory: TaskFactory, runs: Sequence[RunSpec], chunk: int) -> None:
-        self.factory, self.runs, self.chunk = factory, list(runs), max(1, chunk)
-        self.next = 0
+    def __init__(self, factory: TaskFactory, runs: Sequence[RunSpec], sizer: ChunkSizer
+                 ) -> None:
+        self.factory, self.sizer = factory, sizer
+        self.queue: deque[RunSpec] = deque(runs)
         self.handed: dict[str, RunSpec] = {}
         self.returned: set[str] = set()
         self.closed = False
@@ -197,22 +211,36 @@ class _Round:
 
         while True:
             with self._lock:
-                if self.closed or self.next >= len(self.runs):
+                if self.closed or not self.queue:
                     return
-                chunk = self.runs[self.next:self.next + self.chunk]
-                self.next += len(chunk)
+                chunk = self.sizer.take(self.queue)
+                budget = self.sizer.budget_s
                 self.handed.update((r.run_key, r) for r in chunk)
-            yield delayed(run_task)(self.factory.task(chunk))
+            yield delayed(run_task)(self.factory.task(chunk, budget))
 
-    def settle(self, records: Sequence[dict]) -> None:
-        self.returned.update(r["run_key"] for r in records)
+    def settle(self, result: TaskResult) -> None:
+        """A task came back: its records are in, the runs it left go back to the front."""
+        with self._lock:
+            keys = [r["run_key"] for r in result.records]
+            self.returned.update(keys)
+            timed = [(self.handed[k], s) for k, s in zip(keys, result.seconds, strict=False)
+                     if k in self.handed]
+            self.sizer.observe([run for run, _ in timed], [s for _, s in timed])
+            for run in result.left:
+                self.handed.pop(run.run_key, None)
+            self.queue.extendleft(reversed(result.left))
+
+    def rest(self) -> list[RunSpec]:
+        """The runs not handed out (after the pass: those tasks left, pulled too late)."""
+        with self._lock:
+            return list(self.queue)
 
     def unfinished(self) -> tuple[list[RunSpec], list[RunSpec]]:
         """(handed out but not returned, never handed out); stops handing out."""
         with self._lock:
             self.closed = True
             lost = [r for k, r in self.handed.items() if k not in self.returned]
-            return lost, self.runs[self.next:]
+            return lost, list(self.queue)
 
 
 @dataclass
@@ -230,12 +258,12 @@ def _parallel(pool: Pool) -> Any:
     return Parallel(n_jobs=pool.n_jobs, return_as="generator_unordered", batch_size=1)
 
 
-def _consume(results: Any, on_records: Any) -> None:
-    """Hand each task's records to `on_records`; always close the generator (which stops
+def _consume(results: Any, on_result: Any) -> None:
+    """Hand each task's result to `on_result`; always close the generator (which stops
     the pool's outstanding work) without joblib's early-exit warning."""
     try:
-        for records in results:
-            on_records(records)
+        for result in results:
+            on_result(result)
     finally:
         with warnings.catch_warnings(), contextlib.suppress(Exception):
             warnings.simplefilter("ignore")
@@ -249,6 +277,18 @@ def _stream(manifest: Manifest, todo: list[RunSpec], *, jobs: int, backend: str,
     """Execute `todo` in parallel, writing records as they arrive."""
     out = _Stream()
     factory = TaskFactory(manifest, measure_memory, plugin_dir)
+    try:
+        _run_rounds(out, factory, todo, backend=backend, address=address, jobs=jobs,
+                    chunk_size=chunk_size, sink=sink, bar=bar, notes=notes)
+    finally:
+        clear_contexts()  # what a sequential (jobs 1) campaign cached in this process
+    return out
+
+
+def _run_rounds(out: _Stream, factory: TaskFactory, todo: list[RunSpec], *, backend: str,
+                address: str | None, jobs: int, chunk_size: int | None, sink: PartWriter,
+                bar: Progress, notes: list[str]) -> None:
+    """The pool passes of `_stream`, then the suspects of worker deaths, alone."""
 
     def note(text: str) -> None:
         notes.append(text)
@@ -266,16 +306,17 @@ def _stream(manifest: Manifest, todo: list[RunSpec], *, jobs: int, backend: str,
         pending = sorted(todo, key=lambda r: (r.map_id, r.mission_id))
         suspects: list[RunSpec] = []
         returned_any = False
+        sizer = ChunkSizer(pool.workers, fixed=chunk_size)
         while pending:
-            rnd = _Round(factory, pending, chunk_size or 1)
+            rnd = _Round(factory, pending, sizer)
 
-            def settle(records: list[dict], rnd: _Round = rnd) -> None:
-                rnd.settle(records)
-                take(records)
+            def settle(result: TaskResult, rnd: _Round = rnd) -> None:
+                rnd.settle(result)
+                take(result.records)
 
             try:
                 _consume(_parallel(pool)(rnd), settle)
-                pending = []
+                pending = rnd.rest()
             except Exception as exc:
                 how = worker_death(exc)
                 if how is None:
@@ -296,7 +337,6 @@ def _stream(manifest: Manifest, todo: list[RunSpec], *, jobs: int, backend: str,
             records, died = _alone(factory, pool, run)
             out.died += died
             take(records)
-    return out
 
 
 def _alone(factory: TaskFactory, pool: Pool, run: RunSpec) -> tuple[list[dict], bool]:
@@ -304,7 +344,8 @@ def _alone(factory: TaskFactory, pool: Pool, run: RunSpec) -> tuple[list[dict], 
     record naming the death; and whether it died."""
     got: list[dict] = []
     try:
-        _consume(_parallel(pool)(_Round(factory, [run], 1)), got.extend)
+        _consume(_parallel(pool)(_Round(factory, [run], ChunkSizer(fixed=1))),
+                 lambda result: got.extend(result.records))
     except Exception as exc:
         how = worker_death(exc)
         if how is None:
@@ -343,9 +384,11 @@ def run_campaign(manifest: Manifest | str | Path, results_dir: str | Path, *, jo
     runs name is loaded and version-checked here first (InputError before anything runs).
 
     `jobs`: workers (negative: every CPU), capped at the CPUs available and the runs pending
-    (a Dask cluster: at the runs pending). `chunk_size`: runs per task (default 1).
-    `measure_memory`: fill `peak_mem_mb` (`mira.run.one`: the RSS growth of the timed planning
-    call, nearly free on Linux). `progress`: the bar on stderr (`mira.run.progress`)."""
+    (a Dask cluster: at the runs pending). `chunk_size`: runs per task (default: sized by the
+    runs' measured times, `ChunkSizer`).
+    `measure_memory`: fill the records' memory column (`mira.run.one`: the RSS growth of the
+    timed planning call, nearly free on Linux). `progress`: the bar on stderr
+    (`mira.run.progress`)."""
     t0 = time.perf_counter()
     manifest = _as_manifest(manifest)
     require_usable_results(results_dir, manifest.experiment)  # names bad parts, `mira repair`

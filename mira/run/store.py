@@ -12,8 +12,9 @@ records folder takes a file and that its disk has room for a part (`MIN_FREE_BYT
 `PartWriter` bounds what a SIGKILL of the runner can lose: a part is written as soon as
 `BATCH_SIZE` records are buffered, and a background thread writes the buffer once its oldest
 record has waited `FLUSH_INTERVAL_S`, so no record that reached the runner stays unwritten
-longer than about `FLUSH_INTERVAL_S + FLUSH_TICK_S` (under 5 s) and never more than
-`BATCH_SIZE - 1` records are in memory.
+longer than about `FLUSH_INTERVAL_S + FLUSH_TICK_S` (3.25 s) and never more than
+`BATCH_SIZE - 1` records are in memory. Parts are large (a campaign writes a part every few
+seconds, not every 50 records): fewer files to write, list and read back.
 """
 
 from __future__ import annotations
@@ -42,14 +43,14 @@ try:  # POSIX advisory locks; elsewhere the runner works without the guard
 except ImportError:  # pragma: no cover
     fcntl = None  # type: ignore[assignment]
 
-BATCH_SIZE = 50
-"""Records per part file (a part is also written once the oldest buffered record has waited
-FLUSH_INTERVAL_S)."""
-FLUSH_INTERVAL_S = 4.0
+BATCH_SIZE = 1000
+"""Records per part file at most (a part is also written once the oldest buffered record has
+waited FLUSH_INTERVAL_S: at Exp.3's rate a part holds a few hundred records)."""
+FLUSH_INTERVAL_S = 3.0
 FLUSH_TICK_S = 0.25
 """How often the background thread looks at the buffer's age."""
 MIN_FREE_BYTES = 8 * 2**20
-"""Free disk space `mira run` needs before it starts (a part of 50 records is well under 1 MB)."""
+"""Free disk space `mira run` needs before it starts (a part of 1000 records is about 2 MB)."""
 LOCK_NAME = ".run.lock"
 _PART_RE = re.compile(r"^part-(\d+)\.parquet$")
 

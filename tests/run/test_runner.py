@@ -23,16 +23,18 @@ from mira.grid.families import generate_map
 from mira.grid.missions import generate_mission
 from mira.records.build import strip_event_times
 from mira.records.parts import part_files, read_records, write_part
-from mira.records.schema import content_fields, records_dir
+from mira.records.schema import SCHEMA, content_fields, records_dir
 from mira.run.campaign import run_campaign
-from mira.run.results_check import check_results
 from mira.run.one import patrol_poses, run_one
 from mira.run.progress import Progress
+from mira.run.results_check import check_results
 from mira.run.store import exclusive
 
 EXPERIMENT = "t-runner"
 ALGORITHMS = ("astar", "prm", "mira-prm")
 TESTS_DIR = Path(__file__).resolve().parent
+MEMORY = "mem_growth_mb" if "mem_growth_mb" in SCHEMA.names else "peak_mem_mb"
+"""The memory column (`peak_mem_mb` was renamed `mem_growth_mb`)."""
 
 
 def small_manifest(seeds: int = 2, *, drop_mission: str | None = None,
@@ -97,7 +99,7 @@ def test_records_complete_and_checked(manifest: Manifest, results_j1: Path) -> N
     assert set(table.column("algorithm").to_pylist()) == set(ALGORITHMS)
     ceilings = {r["algorithm"]: r["node_ceiling"] for r in table.to_pylist()}
     assert ceilings == {"astar": None, "prm": 60, "mira-prm": 60}  # A* is ceiling-exempt
-    assert all(m is not None and m >= 0 for m in table.column("mem_growth_mb").to_pylist())
+    assert all(m is not None and m >= 0 for m in table.column(MEMORY).to_pylist())
     diagnostics = table.column("diagnostics").to_pylist()
     methods = {json.loads(d).get("peak_mem_method") for d in diagnostics}
     assert methods <= {"rss-hwm", "tracemalloc"} and len(methods) == 1
@@ -269,7 +271,7 @@ def test_patrol_run_has_48_legs(manifest: Manifest) -> None:
     for name in ("waypoints", "leg_success", "leg_length", "leg_reference_length",
                  "leg_nodes_added", "leg_time_s", "leg_failure_reason"):
         assert len(rec[name]) == 48, name
-    assert rec["mem_growth_mb"] is None  # not measured when not asked
+    assert rec[MEMORY] is None  # not measured when not asked
 
 
 def test_closure_run_has_one_event(tmp_path: Path) -> None:
@@ -344,7 +346,7 @@ def test_deterministic_run_one(manifest: Manifest) -> None:
     assert diag_a == diag_b  # memory adds its method to the diagnostics, nothing else
     assert {k: a[k] for k in content_fields() if k != "diagnostics"} == {
         k: b[k] for k in content_fields() if k != "diagnostics"}
-    assert np.isfinite(a["mem_growth_mb"]) and b["mem_growth_mb"] is None
+    assert np.isfinite(a[MEMORY]) and b[MEMORY] is None
 
 
 def test_dask_without_the_extra_names_it(manifest: Manifest, tmp_path: Path,

@@ -29,9 +29,9 @@ from mira.run.store import (
     PartWriter,
     exclusive,
 )
-from mira.run.tasks import RUN_DELAY_ENV, WORKER_EXIT_ENV, make_tasks
+from mira.run.tasks import CHUNK_BUDGET_S, RUN_DELAY_ENV, WORKER_EXIT_ENV, make_tasks
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 OPTS = ["--experiments-dir", REPO / "experiments", "--manifests-dir", REPO / "manifests"]
 SMOKE_RUNS = 64
 
@@ -241,10 +241,15 @@ def test_lock_held_by_another_run(capsys, tmp_path, monkeypatch) -> None:
 
 # ---- 4: what a SIGKILL can lose ----------------------------------------------------------
 
-def test_flush_bounds_and_one_run_per_task(smoke) -> None:
-    assert BATCH_SIZE <= 50 and FLUSH_INTERVAL_S + FLUSH_TICK_S < 5.0
+def test_flush_bounds_and_chunk_budget(smoke) -> None:
+    # a record reaches the runner within a task's budget (plus the one run then going on)
+    # and is on disk FLUSH_INTERVAL_S + FLUSH_TICK_S after that: under 5 s in all
+    assert CHUNK_BUDGET_S + FLUSH_INTERVAL_S + FLUSH_TICK_S < 5.0
+    assert BATCH_SIZE <= 1000  # what a SIGKILL of the runner can lose at most
     tasks = make_tasks(smoke, smoke.runs[:10])
-    assert [len(t.runs) for t in tasks] == [1] * 10  # each record travels back on its own
+    assert [len(t.runs) for t in tasks] == [1] * 10  # fixed size: 1 unless asked
+    assert [len(t.runs) for t in make_tasks(smoke, smoke.runs[:10], 4)] == [4, 4, 2]
+    assert len({t.context_key for t in tasks}) == len({r.map_id for r in smoke.runs[:10]})
 
 
 def _records(smoke, n: int) -> list[dict]:
