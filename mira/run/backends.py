@@ -13,6 +13,7 @@ import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 
+from mira.campaign.bounds import check_option
 from mira.errors import InputError
 from mira.run.tasks import worker_init
 
@@ -38,14 +39,12 @@ class Pool:
 
 
 def local_workers(jobs: int, pending: int, cpus: int | None = None) -> tuple[int, str | None]:
-    """Workers for a local pool: `jobs` (negative: every CPU) capped at the CPUs available and
-    the runs pending; with the line that says so when capped."""
+    """Workers for a local pool: `jobs` (within its declared range, `campaign.bounds`) capped
+    at the CPUs available and the runs pending; with the line that says so when capped."""
     cpus = available_cpus() if cpus is None else cpus
-    if jobs == 0:
-        raise InputError("--jobs 0: must be at least 1")
-    want = cpus if jobs < 0 else jobs
+    want = check_option("--jobs", jobs)
     n = max(1, min(want, cpus, pending))
-    if jobs < 0 or n >= want:
+    if n >= want:
         return n, None
     why = []
     if n == cpus:
@@ -57,10 +56,9 @@ def local_workers(jobs: int, pending: int, cpus: int | None = None) -> tuple[int
 
 def cluster_workers(jobs: int, pending: int) -> tuple[int, str | None]:
     """Workers of a Dask cluster started here: `jobs` as asked, at most the runs pending."""
-    want = jobs if jobs > 0 else available_cpus()
+    want = check_option("--jobs", jobs)
     n = max(1, min(want, pending))
-    note = (f"mira run: --jobs {jobs} capped at {n} (runs pending: {pending})"
-            if n < want and jobs > 0 else None)
+    note = f"mira run: --jobs {jobs} capped at {n} (runs pending: {pending})" if n < want else None
     return n, note
 
 

@@ -146,8 +146,11 @@ def test_worker_caps() -> None:
     assert local_workers(10**9, 10**9, cpus=2)[0] == 2
     assert cluster_workers(1000, 4)[0] == 4  # a cluster: no CPU cap, but the runs pending
     assert cluster_workers(64, 1000) == (64, None)
-    with pytest.raises(InputError, match="--jobs 0"):
-        local_workers(0, 4)
+    for jobs in (0, -1):  # the library holds the CLI's range too: -1 is not "every CPU"
+        with pytest.raises(InputError, match=rf"--jobs {jobs}: must be an integer in \[1, "):
+            local_workers(jobs, 4)
+        with pytest.raises(InputError, match=rf"--jobs {jobs}: must be an integer in \[1, "):
+            cluster_workers(jobs, 4)
 
 
 @pytest.mark.parametrize(("args", "needle"), [
