@@ -370,24 +370,15 @@ def init_study_folder(root: Path, *, force: bool = False, has_report: bool = Fal
     inside the folder. Like the rest, with `force` only missing files are added."""
     import shutil
 
-    from mira.campaign.study import data_root, init_study, readme_text
+    from mira.campaign.study import add_file, data_root, init_study, readme_text
 
     src = Path(source) if source is not None else data_root()
     datasets = referenced_datasets(src)                 # before writing anything
     out = init_study(root, force=force, has_report=has_report, source=src)
-    root = Path(root)
     for dataset in datasets:
         for rel in _dataset_files(src, dataset):
-            dest = root / rel
-            if dest.exists():
-                out.kept.append(rel)
-                continue
-            dest.parent.mkdir(parents=True, exist_ok=True)
-            tmp = dest.with_name(f".{dest.name}.tmp")
-            shutil.copyfile(src / rel, tmp)
-            tmp.replace(dest)
-            out.written.append(rel)
+            add_file(out, rel, lambda tmp, rel=rel: shutil.copyfile(src / rel, tmp))
     readme = Path("README.md")
     if readme in out.written and datasets:         # ours, just written: say what was copied
-        (root / readme).write_text(readme_text(has_report, data_readme_section(datasets)))
+        (out.root / readme).write_text(readme_text(has_report, data_readme_section(datasets)))
     return out

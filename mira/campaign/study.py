@@ -14,6 +14,7 @@ from __future__ import annotations
 import shutil
 import sys
 import sysconfig
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -198,6 +199,20 @@ def _sources(source: Path) -> list[Path]:
     return out
 
 
+def add_file(out: Init, rel: Path, write: Callable[[Path], object]) -> None:
+    """Write `out.root / rel` through `write(temporary path)` and an atomic rename, unless it
+    exists (then it is kept, never overwritten); note which in `out`."""
+    dest = out.root / rel
+    if dest.exists():
+        out.kept.append(rel)
+        return
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = dest.with_name(f".{dest.name}.tmp")
+    write(tmp)
+    tmp.replace(dest)
+    out.written.append(rel)
+
+
 def init_study(root: Path, *, force: bool = False, has_report: bool = False,
                source: Path | None = None) -> Init:
     """Create a study folder at `root`. InputError when it exists and is not empty (or is a
@@ -211,20 +226,9 @@ def init_study(root: Path, *, force: bool = False, has_report: bool = False,
     src = Path(source) if source is not None else data_root()
     out = Init(root=root, source=src)
 
-    def put(rel: Path, write) -> None:
-        dest = root / rel
-        if dest.exists():
-            out.kept.append(rel)
-            return
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        tmp = dest.with_name(f".{dest.name}.tmp")
-        write(tmp)
-        tmp.replace(dest)
-        out.written.append(rel)
-
     for rel in _sources(src):
-        put(rel, lambda tmp, rel=rel: shutil.copyfile(src / rel, tmp))
-    put(EXPERIMENTS_DIR / TEMPLATE_NAME, lambda tmp: tmp.write_text(TEMPLATE))
-    put(Path("README.md"), lambda tmp: tmp.write_text(readme_text(has_report)))
+        add_file(out, rel, lambda tmp, rel=rel: shutil.copyfile(src / rel, tmp))
+    add_file(out, EXPERIMENTS_DIR / TEMPLATE_NAME, lambda tmp: tmp.write_text(TEMPLATE))
+    add_file(out, Path("README.md"), lambda tmp: tmp.write_text(readme_text(has_report)))
     (root / "maps").mkdir(exist_ok=True)
     return out

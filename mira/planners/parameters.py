@@ -94,17 +94,21 @@ def _kind(value: Any) -> str:
     return type(value).__name__
 
 
-def _param(name: str, value: Any, declared: Any, optional: bool) -> Param:
+def _param(name: str, value: Any, declared: Any) -> Param:
+    """The parameter `name` with current `value` and its declared range (else its type's)."""
+    if value is None:  # e.g. PRM*'s k: the range of the counts it may be set to
+        low, high = declared or INT_RANGE
+        return Param(name, "int", None, low, high, optional=True)
     kind = _kind(value)
     if isinstance(declared, Choices):
-        return Param(name, kind, value, choices=declared.values, optional=optional)
+        return Param(name, kind, value, choices=declared.values)
     if kind == "bool":
-        return Param(name, kind, value, choices=(False, True), optional=optional)
+        return Param(name, kind, value, choices=(False, True))
     if kind == "str":
-        return Param(name, kind, value, choices=(value,), optional=optional)
+        return Param(name, kind, value, choices=(value,))
     low, high = declared if declared is not None else (
         INT_RANGE if kind in ("int", "tuple[int]") else FLOAT_RANGE)
-    return Param(name, kind, value, low, high, optional=optional)
+    return Param(name, kind, value, low, high)
 
 
 def _walk(obj: Any, prefix: str, skip: tuple[str, ...]) -> list[Param]:
@@ -117,15 +121,7 @@ def _walk(obj: Any, prefix: str, skip: tuple[str, ...]) -> list[Param]:
         if dataclasses.is_dataclass(value):
             out.extend(_walk(value, f"{prefix}{f.name}.", ()))
             continue
-        declared = ranges.get(f.name)
-        optional = value is None
-        if optional:  # the range of what else it may be is declared
-            kind_of = declared if isinstance(declared, Choices) else None
-            out.append(Param(prefix + f.name, "int", None,
-                             *((None, None) if kind_of else (declared or INT_RANGE)),
-                             optional=True))
-            continue
-        out.append(_param(prefix + f.name, value, declared, optional))
+        out.append(_param(prefix + f.name, value, ranges.get(f.name)))
     return out
 
 
@@ -148,9 +144,8 @@ def check_value(param: Param, value: Any, where: str) -> Any:
         if param.optional:
             return None
         _fail(where, param, value)
-    if param.choices is not None:
-        if value not in param.choices or (isinstance(value, bool) != isinstance(
-                param.default, bool) and param.kind == "bool"):
+    if param.choices is not None:  # a bool takes only True/False, never 0/1
+        if isinstance(value, bool) != (param.kind == "bool") or value not in param.choices:
             _fail(where, param, value)
         return value
     if param.kind.startswith("tuple"):
@@ -172,12 +167,15 @@ def check_value(param: Param, value: Any, where: str) -> Any:
     return int(value) if param.kind == "int" else float(value)
 
 
-def checked_override(planner: Any, key: str, value: Any, algorithm: str) -> Any:
-    """The value an override `key` sets on a planner of `algorithm`, checked against the
-    declared parameter; InputError naming the valid keys for an unknown one."""
+def checked_overrides(planner: Any, overrides: dict, algorithm: str) -> dict[str, Any]:
+    """The values overrides set on a planner of `algorithm`, each checked against its declared
+    parameter (the parameters read once); InputError naming the valid keys for an unknown one."""
     params = declared_parameters(planner)
-    where = f"algorithm '{algorithm}' override '{key}'"
-    if key not in params:
-        names = ", ".join(params) or "none"
-        raise InputError(f"{where}: unknown parameter '{key}' (its parameters: {names})")
-    return check_value(params[key], value, where)
+    out = {}
+    for key, value in sorted(overrides.items()):
+        where = f"algorithm '{algorithm}' override '{key}'"
+        if key not in params:
+            names = ", ".join(params) or "none"
+            raise InputError(f"{where}: unknown parameter '{key}' (its parameters: {names})")
+        out[key] = check_value(params[key], value, where)
+    return out

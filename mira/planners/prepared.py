@@ -204,3 +204,11 @@ def grid_pool(shape: tuple[int, ...], name: str, dtype: type | np.dtype,
             if pool is None:
                 pool = _pools[key] = GridPool(shape, dtype, fill)
     return pool
+
+
+def shared_across_runs() -> tuple[tuple[object, ...], tuple[np.ndarray, ...]]:
+    """What this process keeps from one run to the next: the cached per-map values and the
+    grid pools' spare arrays (a run's memory figures leave them out: they are preparation)."""
+    values = tuple(entry.value for entry in list(_cache.values()))
+    spares = tuple(a for pool in list(_pools.values()) for a in list(pool._free))
+    return values, spares

@@ -22,7 +22,7 @@ from mira.planners.iapf import IAPFPlanner
 from mira.planners.le_hg_prm import LE_HG_PRM_PROFILES, LEHGPRMPlanner
 from mira.planners.mira_prm.config import VARIANTS
 from mira.planners.mira_prm.planner import MiraPRMPlanner
-from mira.planners.parameters import checked_override, declared_parameters, parameter_holder
+from mira.planners.parameters import checked_overrides, declared_parameters, parameter_holder
 from mira.planners.plugins import (
     KIND_COMMAND,
     KIND_ENTRY,
@@ -144,10 +144,9 @@ def _replace_path(obj: object, path: list[str], value: object) -> object:
 def apply_overrides(planner: Planner, overrides: dict, algorithm: str) -> None:
     """Set parameters on a fresh planner: MIRA's `cfg`, a tree/field planner's `params`, or a
     dataclass planner's own fields (PRM's `n_nodes`, `k`). Dotted keys reach nested configs;
-    each value is checked against the declared parameter (`parameters.checked_override`)."""
-    for key, value in sorted(overrides.items()):
-        value = checked_override(planner, key, value, algorithm)
-        holder, _ = parameter_holder(planner)
+    each value is checked against the declared parameter (`parameters.checked_overrides`)."""
+    holder, _ = parameter_holder(planner)
+    for key, value in checked_overrides(planner, overrides, algorithm).items():
         if holder is None:
             setattr(planner, key, value)
         else:

@@ -47,8 +47,8 @@ from mira.campaign.spec import SEQUENCE_MISSION, SEQUENCE_PATROL, Protocol, RunS
 from mira.errors import InputError
 from mira.evaluate.mission import evaluate_mission, planning_call
 from mira.grid.occupancy import OccupancyGrid
-from mira.planners import prepared as _prepared
 from mira.planners.base import MapUpdate
+from mira.planners.prepared import shared_across_runs
 from mira.planners.registry import activate_plugin, bound_ceiling
 from mira.records.build import error_record, record_from_evaluation, utc_now
 from mira.records.schema import CPU_COUNT, CPU_WAIT, LOAD_AVG, RunInfo
@@ -373,7 +373,7 @@ def array_buffers(root: object, skip: frozenset[int] = frozenset()) -> dict[int,
 
 
 _entry_owners: dict[int, tuple[object, frozenset[int]]] = {}
-"""id(cache entry) -> (the entry, kept so its id stays its own; the ids of its buffers)."""
+"""id(cached value) -> (the value, kept so its id stays its own; the ids of its buffers)."""
 _shared_memo: tuple[tuple, frozenset[int]] = ((), frozenset())
 
 
@@ -382,15 +382,13 @@ def shared_buffers() -> frozenset[int]:
     the grid pools' spare arrays (`mira.planners.prepared`; reported as preparation). A
     cache entry is walked once, when first seen (entries do not change once built)."""
     global _shared_memo
-    entries = list(getattr(_prepared, "_cache", {}).values())
-    pools = list(getattr(_prepared, "_pools", {}).values())
-    spares = [a for pool in pools for a in list(getattr(pool, "_free", ()))]
-    key = (tuple(map(id, entries)), tuple(map(id, spares)))
+    values, spares = shared_across_runs()
+    key = (tuple(map(id, values)), tuple(map(id, spares)))
     if key == _shared_memo[0]:
         return _shared_memo[1]
-    for entry in entries:
-        if id(entry) not in _entry_owners:
-            _entry_owners[id(entry)] = (entry, frozenset(array_buffers(entry.value)))
+    for value in values:
+        if id(value) not in _entry_owners:
+            _entry_owners[id(value)] = (value, frozenset(array_buffers(value)))
     live = set(key[0])
     for gone in [k for k in _entry_owners if k not in live]:  # evicted: forget them
         del _entry_owners[gone]

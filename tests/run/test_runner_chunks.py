@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import functools
 import pickle
-import time
 from collections import deque
 from pathlib import Path
 
@@ -79,13 +78,15 @@ def test_a_worker_returns_the_runs_its_budget_did_not_start(manifest, monkeypatc
     factory = TaskFactory(manifest)
     factory.hooks = FaultHooks(delay_s=0.1)
     runs = [r for r in manifest.runs if r.algorithm == "astar"][:6]
-    t0 = time.perf_counter()
     result = run_task(factory.task(runs, budget_s=0.15))
-    assert time.perf_counter() - t0 < 1.0
-    assert 1 <= len(result.records) < len(runs) and len(result.seconds) == len(result.records)
+    # each run sleeps 0.1 s first, so the budget has passed after two runs on any machine
+    assert len(result.records) in (1, 2) and len(result.seconds) == len(result.records)
     done = [r["run_key"] for r in result.records]
     assert done + [r.run_key for r in result.left] == [r.run_key for r in runs]
     assert all(s >= 0.1 for s in result.seconds)
+    first = run_task(factory.task(runs, budget_s=0.0))  # a spent budget: the first run only
+    assert [r["run_key"] for r in first.records] == [runs[0].run_key]
+    assert [r.run_key for r in first.left] == [r.run_key for r in runs[1:]]
     everything = run_task(factory.task(runs))  # no budget: every run
     assert len(everything.records) == len(runs) and not everything.left
 

@@ -253,11 +253,7 @@ def pull_taut(free: np.ndarray, points: np.ndarray) -> np.ndarray:
         keep[m] = good
         m += 1
         i = good
-    out = np.empty((m, 2), dtype=np.int64)
-    for k in range(m):
-        out[k, 0] = points[keep[k], 0]
-        out[k, 1] = points[keep[k], 1]
-    return out
+    return points[keep[:m]]
 
 
 @njit(cache=True, nogil=True)
